@@ -1,0 +1,77 @@
+//! The `idtool` binary: command-line definitions and dispatch. All numerics live in the library
+//! crates under `toolbox/`; this file and its modules load files, call the libraries, print and
+//! set the exit code (2 for bad input, 1 for internal failure).
+
+mod common;
+mod analyze;
+mod trim;
+mod linearize;
+mod sweep;
+mod simulate;
+mod identify;
+mod verify;
+mod logs;
+mod energetics;
+mod demo;
+
+use clap::{Parser, Subcommand};
+use std::process::ExitCode;
+
+/// Frequency-domain system identification, handling-qualities analysis and vehicle simulation
+/// for flight control, in one reproducible binary.
+#[derive(Parser)]
+#[command(name = "idtool", version, about, long_about = None)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Margins, crossovers, bandwidth, phase delay, DRB/DRP and poles of a tf or ss (SYSTEM.toml).
+    Analyze(analyze::Args),
+    /// Trim a vehicle model and report controls, rotor speeds, thrust, power and current.
+    Trim(trim::Args),
+    /// Linearise a vehicle model about trim into a named state-space model.
+    Linearize(linearize::Args),
+    /// Design an excitation and fly it on the nonlinear simulation, writing a log.
+    Sweep(sweep::Args),
+    /// Fly a vehicle model with inputs from a CSV file, writing a log.
+    Simulate(simulate::Args),
+    /// Frequency responses, LOES and state-space identification from sweep logs.
+    Identify(identify::Args),
+    /// Time-domain verification of an identified model against logged manoeuvres.
+    Verify(verify::Args),
+    /// Inspect flight logs (CSV, PX4 ULog, ArduPilot DataFlash) and extract channels.
+    Logs(logs::Args),
+    /// Power, range and cost-of-transport maps of the rolling-flying vehicles (chapter 2).
+    Energetics(energetics::Args),
+    /// The whole chain on the built-in eVTOL: sweeps, identification, verification, report.
+    Demo(demo::Args),
+}
+
+fn run(cli: Cli) -> anyhow::Result<()> {
+    match cli.command {
+        Command::Analyze(args) => analyze::run(args),
+        Command::Trim(args) => trim::run(args),
+        Command::Linearize(args) => linearize::run(args),
+        Command::Sweep(args) => sweep::run(args),
+        Command::Simulate(args) => simulate::run(args),
+        Command::Identify(args) => identify::run(args),
+        Command::Verify(args) => verify::run(args),
+        Command::Logs(args) => logs::run(args),
+        Command::Energetics(args) => energetics::run(args),
+        Command::Demo(args) => demo::run(args),
+    }
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match run(cli) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("idtool: error: {e:#}");
+            if e.downcast_ref::<common::InputError>().is_some() { ExitCode::from(2) } else { ExitCode::from(1) }
+        }
+    }
+}
