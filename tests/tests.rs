@@ -1,1 +1,11 @@
-//! End-to-end tests of the idtool binary.
+//! End-to-end tests of the idtool binary, one module per command family.
+
+mod util;
+
+mod analyze;
+mod demo;
+mod energetics;
+mod identify;
+mod logs;
+mod rolling;
+mod sim;

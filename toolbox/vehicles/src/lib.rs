@@ -1,1 +1,10 @@
-//! placeholder; filled in by its issue
+//! The idtool vehicles, each a nonlinear model on the `idtool-sim` framework:
+//! the NASA one-passenger eVTOL quadcopter ([`evtol`]), the two-wheeled rolling-flying vehicle
+//! ([`wrfv`]), the spherical rolling-flying vehicle ([`srfv`]) and the rolling-flying energetics
+//! model of the dissertation's chapter 2 ([`energetics`]). [`registry`] loads any model file.
+
+pub mod energetics;
+pub mod evtol;
+pub mod registry;
+pub mod srfv;
+pub mod wrfv;
