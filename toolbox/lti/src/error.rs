@@ -22,7 +22,7 @@ pub enum LtiError {
         found: String,
     },
     /// More zeros than poles.
-    #[error("improper transfer function: numerator degree {num_degree} exceeds denominator degree {den_degree}")]
+    #[error("num: improper transfer function, numerator degree {num_degree} exceeds denominator degree {den_degree}")]
     Improper {
         /// Degree of the numerator.
         num_degree: usize,
@@ -32,6 +32,10 @@ pub enum LtiError {
     /// The denominator is identically zero or empty.
     #[error("den: the denominator is zero")]
     ZeroDenominator,
+    /// An operation that the model cannot represent (e.g. a delay inside a feedback loop of
+    /// transfer functions), or a signal name that does not exist.
+    #[error("{0}")]
+    Unsupported(String),
     /// Anything else wrong with the input, described in words.
     #[error("{0}")]
     Invalid(String),

@@ -1,17 +1,39 @@
 //! Linear time-invariant models and their frequency-domain measures: the types every later stage
-//! of idtool passes around (python-control's `tf`, `ss`, `frd`).
+//! of idtool passes around (python-control's `tf`, `ss`, `frd`), and the margins, bandwidths and
+//! handling-qualities measures that flight-control work reads off them.
 //!
 //! Conventions: continuous time unless stated; frequencies in rad/s; phase in radians inside,
-//! degrees only in fields whose name says `_deg`; polynomials in descending powers of s.
+//! degrees only in fields whose name says `_deg`; polynomials in descending powers of s; poles
+//! sorted by real part then imaginary part.
+//!
+//! ```
+//! use idtool_lti::{Tf, margins, response::ModelResponse};
+//! // python-control's margin_test.py reference loop `sys4`.
+//! let num = idtool_lti::poly::mul(&[8.75 * 4.0, 8.75 * 0.4, 8.75], &[1.0]);
+//! let den = idtool_lti::poly::mul(&idtool_lti::poly::mul(&[100.0, 1.0], &[1.0, 0.22, 1.0]), &[0.01, 0.008, 1.0]);
+//! let l = ModelResponse::from_tf(&Tf::new(num, den).unwrap(), None).unwrap();
+//! let m = margins::stability_margins(&l);
+//! assert!((m.gain_margin.unwrap() - 2.2716).abs() < 1e-4);
+//! assert!((m.phase_margin_deg.unwrap() - 97.5940).abs() < 1e-4);
+//! ```
 #![deny(missing_docs)]
 
+pub mod connect;
 pub mod error;
 pub mod frd;
+pub mod hq;
+pub mod linalg;
+pub mod margins;
+pub mod poly;
+pub mod response;
+pub mod search;
 pub mod ss;
 pub mod tf;
+pub mod timeresp;
 
 pub use error::LtiError;
 pub use frd::Frd;
 pub use num_complex::Complex64;
-pub use ss::Ss;
-pub use tf::Tf;
+pub use response::{FrequencyResponse, ModelResponse};
+pub use ss::{Ss, SsFreq};
+pub use tf::{Damping, Tf};

@@ -1,6 +1,10 @@
-//! `Ss`: a state-space model ẋ = A x + B u, y = C x + D u with named states, inputs and outputs.
+//! `Ss`: a state-space model ẋ = A x + B u, y = C x + D u with named states, inputs and outputs:
+//! construction, channel selection, poles, zeros, conversion to a transfer function and frequency
+//! evaluation through the Hessenberg form. Connections (series, feedback, by name) are in
+//! [`crate::connect`], time responses in [`crate::timeresp`].
 
-use crate::LtiError;
+use crate::tf::{Damping, damp};
+use crate::{Complex64, Frd, LtiError, Tf, linalg, poly};
 use nalgebra::DMatrix;
 
 /// Continuous-time state-space model with signal names.
@@ -102,5 +106,219 @@ impl Ss {
     /// Index of the state, input or output called `name` in `names`.
     pub fn index_of(names: &[String], name: &str) -> Option<usize> {
         names.iter().position(|s| s == name)
+    }
+
+    /// True for one input and one output.
+    pub fn is_siso(&self) -> bool {
+        self.ninputs() == 1 && self.noutputs() == 1
+    }
+
+    /// A static gain block y = D u (no states).
+    pub fn gain(d: DMatrix<f64>) -> Result<Self, LtiError> {
+        let (p, m) = d.shape();
+        Self::new(DMatrix::zeros(0, 0), DMatrix::zeros(0, m), DMatrix::zeros(p, 0), d)
+    }
+
+    /// The sub-system from the inputs `inputs` to the outputs `outputs` (indices, in the order
+    /// given); states are kept.
+    pub fn select(&self, inputs: &[usize], outputs: &[usize]) -> Result<Self, LtiError> {
+        for (field, idx, n) in [("inputs", inputs, self.ninputs()), ("outputs", outputs, self.noutputs())] {
+            if let Some(i) = idx.iter().find(|i| **i >= n) {
+                return Err(LtiError::Dimension { field: field.into(), expected: format!("an index below {n}"), found: format!("{i}") });
+            }
+        }
+        let b = DMatrix::from_fn(self.nstates(), inputs.len(), |i, j| self.b[(i, inputs[j])]);
+        let c = DMatrix::from_fn(outputs.len(), self.nstates(), |i, j| self.c[(outputs[i], j)]);
+        let d = DMatrix::from_fn(outputs.len(), inputs.len(), |i, j| self.d[(outputs[i], inputs[j])]);
+        Ok(Self {
+            a: self.a.clone(),
+            b,
+            c,
+            d,
+            states: self.states.clone(),
+            inputs: inputs.iter().map(|i| self.inputs[*i].clone()).collect(),
+            outputs: outputs.iter().map(|i| self.outputs[*i].clone()).collect(),
+        })
+    }
+
+    /// The sub-system between named inputs and outputs.
+    pub fn select_named(&self, inputs: &[&str], outputs: &[&str]) -> Result<Self, LtiError> {
+        let find = |names: &[String], n: &str, kind: &str| {
+            Self::index_of(names, n).ok_or_else(|| LtiError::Unsupported(format!("no {kind} named '{n}' (have: {})", names.join(", "))))
+        };
+        let iu = inputs.iter().map(|n| find(&self.inputs, n, "input")).collect::<Result<Vec<_>, _>>()?;
+        let iy = outputs.iter().map(|n| find(&self.outputs, n, "output")).collect::<Result<Vec<_>, _>>()?;
+        self.select(&iu, &iy)
+    }
+
+    /// Poles: eigenvalues of A (through faer), sorted by real part then imaginary part.
+    pub fn poles(&self) -> Result<Vec<Complex64>, LtiError> {
+        linalg::eigenvalues(&self.a)
+    }
+
+    /// ωₙ and ζ of each pole.
+    pub fn damp(&self) -> Result<Vec<Damping>, LtiError> {
+        Ok(damp(&self.poles()?))
+    }
+
+    /// True when every pole has a negative real part.
+    pub fn is_stable(&self) -> Result<bool, LtiError> {
+        Ok(self.poles()?.iter().all(|p| p.re < 0.0))
+    }
+
+    /// Steady-state gain D − C A⁻¹ B (p × m); `None` when A is singular (a pole at the origin).
+    pub fn dc_gain(&self) -> Option<DMatrix<f64>> {
+        if self.nstates() == 0 {
+            return Some(self.d.clone());
+        }
+        let x = linalg::solve(&self.a, &self.b).ok()?;
+        Some(&self.d - &self.c * x)
+    }
+
+    /// Markov parameters C Aᵏ B for k = 0..n−1 of a SISO system (the high-frequency expansion).
+    fn markov(&self) -> Vec<f64> {
+        let mut v = self.b.clone();
+        let mut out = Vec::with_capacity(self.nstates());
+        for _ in 0..self.nstates() {
+            out.push((&self.c * &v)[(0, 0)]);
+            v = &self.a * v;
+        }
+        out
+    }
+
+    /// The transfer function of a SISO system: H(s) = D + [det(sI − A + BC) − det(sI − A)]/det(sI − A)
+    /// (the determinant identity det(sI − A + BC) = det(sI − A)(1 + C(sI − A)⁻¹B)), with the
+    /// characteristic polynomials from eigenvalues. The leading numerator coefficients are the
+    /// Markov parameters C Aᵏ B, set exactly to zero when negligible, so that rounding does not
+    /// create huge spurious zeros. Uncontrollable or unobservable modes cancel and are removed
+    /// (python-control `ss2tf` followed by `minreal`).
+    pub fn to_tf(&self) -> Result<Tf, LtiError> {
+        let g = self.to_tf_raw()?;
+        g.minreal(1e-7)
+    }
+
+    fn to_tf_raw(&self) -> Result<Tf, LtiError> {
+        if !self.is_siso() {
+            return Err(LtiError::Dimension { field: "system".into(), expected: "1 input and 1 output".into(), found: format!("{} inputs and {} outputs", self.ninputs(), self.noutputs()) });
+        }
+        let n = self.nstates();
+        let d = self.d[(0, 0)];
+        if n == 0 {
+            return Tf::gain(d);
+        }
+        let char_a = poly::from_roots(&self.poles()?);
+        let bc = &self.b * &self.c;
+        let char_abc = poly::from_roots(&linalg::eigenvalues(&(&self.a - bc))?);
+        let mut num = poly::add(&char_abc, &poly::scale(&char_a, -1.0));
+        num[0] = 0.0;
+        // Relative degree from the Markov parameters: coefficient of sⁿ⁻¹⁻ᵏ in the strictly
+        // proper numerator is zero while C Aᵏ B is (coefficients k < r vanish).
+        let markov = self.markov();
+        let (na, nb, nc) = (self.a.norm().max(1e-300), self.b.norm(), self.c.norm());
+        let mut r = n;
+        for (k, mk) in markov.iter().enumerate() {
+            if mk.abs() > 1e-12 * nc * nb * na.powi(k as i32).max(1.0) {
+                r = k;
+                break;
+            }
+        }
+        for c in num.iter_mut().take(1 + r.min(n)) {
+            *c = 0.0;
+        }
+        if r < n {
+            num[1 + r] = markov[r];
+        }
+        let num = poly::add(&num, &poly::scale(&char_a, d));
+        Tf::new(num, char_a)
+    }
+
+    /// Zeros of a SISO system: roots of the numerator of its transfer function before
+    /// cancellation (so a zero that cancels an uncontrollable pole is still reported), sorted.
+    pub fn zeros(&self) -> Result<Vec<Complex64>, LtiError> {
+        self.to_tf_raw()?.zeros()
+    }
+
+    /// A frequency evaluator: the Hessenberg form of A computed once, then O(n²) per frequency.
+    pub fn freq_evaluator(&self) -> SsFreq {
+        SsFreq::new(self)
+    }
+
+    /// H(jω) (p × m) at one frequency (rad/s). For many frequencies use [`Ss::freq_evaluator`].
+    pub fn eval(&self, omega: f64) -> DMatrix<Complex64> {
+        self.freq_evaluator().eval(omega)
+    }
+
+    /// The response of one channel (input index `input`, output index `output`) on a grid (rad/s).
+    pub fn freqresp_channel(&self, input: usize, output: usize, omega: &[f64]) -> Result<Frd, LtiError> {
+        let mut ev = self.select(&[input], &[output])?.freq_evaluator();
+        let response = omega.iter().map(|w| ev.eval_siso(*w)).collect();
+        Frd::new(omega.to_vec(), response)
+    }
+}
+
+/// Frequency evaluation of an [`Ss`] through the Hessenberg form (Laub 1981): with A = Q H Qᵀ,
+/// H(jω) = C Q (jωI − H)⁻¹ Qᵀ B + D, each frequency one pivoted Hessenberg solve (no inverse, no
+/// eigen-decomposition, so it stays accurate for stiff and lightly damped systems). Reuses its
+/// buffers, so evaluating allocates only the returned matrix.
+#[derive(Debug, Clone)]
+pub struct SsFreq {
+    solver: linalg::HessenbergSolver,
+    qtb: Vec<Complex64>,
+    cq: DMatrix<f64>,
+    d: DMatrix<f64>,
+    work: Vec<Complex64>,
+    n: usize,
+    m: usize,
+}
+
+impl SsFreq {
+    /// The evaluator of `ss`.
+    pub fn new(ss: &Ss) -> Self {
+        let (h, q) = linalg::hessenberg(&ss.a);
+        let qtb = q.transpose() * &ss.b;
+        let (n, m) = (ss.nstates(), ss.ninputs());
+        let mut qtb_c = vec![Complex64::new(0.0, 0.0); n * m];
+        for j in 0..m {
+            for i in 0..n {
+                qtb_c[i + j * n] = Complex64::new(qtb[(i, j)], 0.0);
+            }
+        }
+        Self { solver: linalg::HessenbergSolver::new(h), qtb: qtb_c, cq: &ss.c * q, d: ss.d.clone(), work: vec![Complex64::new(0.0, 0.0); n * m], n, m }
+    }
+
+    /// H(s) (p × m) at a complex point s; entries are infinite at a pole.
+    pub fn eval_s(&mut self, s: Complex64) -> DMatrix<Complex64> {
+        let p = self.d.nrows();
+        self.work.copy_from_slice(&self.qtb);
+        let ok = self.solver.solve_in_place(s, &mut self.work, self.m);
+        DMatrix::from_fn(p, self.m, |i, j| {
+            if !ok {
+                return Complex64::new(f64::INFINITY, 0.0);
+            }
+            let mut acc = Complex64::new(self.d[(i, j)], 0.0);
+            for k in 0..self.n {
+                acc += self.cq[(i, k)] * self.work[k + j * self.n];
+            }
+            acc
+        })
+    }
+
+    /// H(jω) (p × m).
+    pub fn eval(&mut self, omega: f64) -> DMatrix<Complex64> {
+        self.eval_s(Complex64::new(0.0, omega))
+    }
+
+    /// H(jω) of the first input to the first output, without allocating.
+    pub fn eval_siso(&mut self, omega: f64) -> Complex64 {
+        let n = self.n;
+        self.work[..n].copy_from_slice(&self.qtb[..n]);
+        if !self.solver.solve_in_place(Complex64::new(0.0, omega), &mut self.work[..n], 1) {
+            return Complex64::new(f64::INFINITY, 0.0);
+        }
+        let mut acc = Complex64::new(self.d[(0, 0)], 0.0);
+        for k in 0..n {
+            acc += self.cq[(0, k)] * self.work[k];
+        }
+        acc
     }
 }

@@ -5,6 +5,8 @@
 //! columns that say so, report axes, JSON fields whose name carries the unit).
 #![deny(missing_docs)]
 
+/// Excitation signals: log sweeps, the ArduPilot chirp, doublets, 3-2-1-1, steps, multisines.
+pub mod excitation;
 pub mod grid;
 pub mod series;
 pub mod window;

@@ -61,6 +61,16 @@ pub enum SeriesError {
         /// The repeated name.
         name: String,
     },
+    /// A setting (of an excitation signal, a resampling, ...) is out of its range.
+    #[error("setting '{field}' = {value}: expected {expected}")]
+    Setting {
+        /// Setting name as in the settings struct.
+        field: String,
+        /// Value given.
+        value: f64,
+        /// What a valid value is.
+        expected: String,
+    },
 }
 
 /// A time column (s) and channels sampled on it.

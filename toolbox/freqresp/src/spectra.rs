@@ -1,0 +1,246 @@
+//! FRESPID's spectral step: the auto- and cross-spectral matrix of all channels, for one window
+//! length, at every frequency of the grid that the window resolves.
+//!
+//! Method (Tischler & Remple 2012 ch. 7; Welch 1967; Bendat & Piersol, *Random Data*, 4th ed.,
+//! §11.5): each record is cut into Hann-tapered segments of `L` samples with hop
+//! `D = round(L (1 − overlap))`; no segment crosses the end of its record, so concatenated sweeps
+//! never produce a window that straddles a join. The segments of a record are centred in it (the
+//! `N − L − (K−1)D` leftover samples split evenly between both ends). Each segment's DFT is
+//! evaluated directly at the requested ω (not an FFT bin):
+//!
+//! `X(ω) = Σ_{n<L} w[n] (x[s+n] − trend[n]) e^{−jω n dt}`
+//!
+//! as a dot product with the tapered kernel `w[n] e^{−jω n dt}`, built once per (window, ω) and
+//! shared by every segment and channel. Segment trend removal uses the kernel's moments
+//! (`Σ w e`, `Σ w (n − n̄) e`), so it costs nothing per frequency.
+//!
+//! Scaling: one-sided spectral densities per rad/s, averaged over all segments of all records,
+//!
+//! `G_ab(ω) = dt / (π Σ w²) · mean_segments( conj(X_a) X_b )`,
+//!
+//! so that `∫_0^∞ G_xx dω` is the variance: white noise of variance σ² has `G_xx = σ² dt / π`.
+//! (The same density per Hz is `2π G`.)
+//!
+//! Number of averages: for overlapped segments the effective number of independent averages is
+//! Welch's `n_eff = K² / Σ_p Σ_q ρ(|s_p − s_q|)`, with `ρ(d) = (Σ w[n] w[n+d] / Σ w²)²` for segments
+//! of the same record (0 across records). For Hann at 80 % overlap this gives
+//! `n_eff = 0.48 · T_rec/T_win`: that factor is CIFER's overlap constant `C_ε²` when the random
+//! error is written with `n_d = T_rec/T_win` (pyAircraftIden hard-codes `C_ε² = 0.55`).
+
+use crate::Detrend;
+use crate::transform::phasors;
+use idtool_signal::window::hann;
+use num_complex::Complex64;
+
+/// The auto- and cross-spectral matrix of all channels for one window length.
+#[derive(Debug, Clone)]
+pub(crate) struct WindowSpectra {
+    /// Window length (s) as used: `samples · dt`.
+    pub window_s: f64,
+    /// Window length in samples.
+    pub samples: usize,
+    /// Segments averaged, over all records.
+    pub n_segments: usize,
+    /// Welch's equivalent number of independent averages.
+    pub n_eff: f64,
+    /// Index of the first grid frequency this window resolves.
+    pub first: usize,
+    /// Channels (inputs then outputs).
+    pub nc: usize,
+    /// `G_ab` at grid frequency `first + k`: `s[k * nc * nc + a * nc + b]`.
+    pub s: Vec<Complex64>,
+}
+
+impl WindowSpectra {
+    /// The `nc × nc` spectral matrix at grid frequency index `k` (absolute), row-major.
+    pub fn at(&self, k: usize) -> &[Complex64] {
+        let m = self.nc * self.nc;
+        &self.s[(k - self.first) * m..(k - self.first + 1) * m]
+    }
+}
+
+/// Segment start indices in a record of `n` samples: centred, hop `hop`, length `len`.
+pub(crate) fn segment_starts(n: usize, len: usize, hop: usize) -> Vec<usize> {
+    if len > n {
+        return Vec::new();
+    }
+    let k = (n - len) / hop + 1;
+    let offset = (n - len - (k - 1) * hop) / 2;
+    (0..k).map(|i| offset + i * hop).collect()
+}
+
+/// Hop (samples) between segments of `len` samples at the given overlap fraction.
+pub(crate) fn hop(len: usize, overlap: f64) -> usize {
+    ((len as f64 * (1.0 - overlap)).round() as usize).max(1)
+}
+
+/// Welch's equivalent number of independent averages for segments laid out by `segment_starts`
+/// in records of the given lengths.
+pub(crate) fn effective_averages(window: &[f64], hop: usize, record_segments: &[usize]) -> f64 {
+    let len = window.len();
+    let w2: f64 = window.iter().map(|v| v * v).sum();
+    let rho = |d: usize| -> f64 {
+        if d >= len {
+            return 0.0;
+        }
+        let c: f64 = window[..len - d].iter().zip(&window[d..]).map(|(a, b)| a * b).sum();
+        (c / w2).powi(2)
+    };
+    let max_lag = (len - 1) / hop;
+    let rhos: Vec<f64> = (1..=max_lag).map(|j| rho(j * hop)).collect();
+    let k_total: usize = record_segments.iter().sum();
+    let mut denom = 0.0;
+    for &k in record_segments {
+        denom += k as f64;
+        for (j, r) in rhos.iter().enumerate() {
+            let j = j + 1;
+            if j < k {
+                denom += 2.0 * (k - j) as f64 * r;
+            }
+        }
+    }
+    if denom == 0.0 { 0.0 } else { (k_total as f64).powi(2) / denom }
+}
+
+/// `(Σ kr·x, Σ ki·x)` with four independent accumulators so the loop vectorises.
+#[inline]
+fn dot2(kr: &[f64], ki: &[f64], x: &[f64]) -> (f64, f64) {
+    let n = x.len();
+    let (mut ar, mut ai) = ([0.0f64; 4], [0.0f64; 4]);
+    let (kr4, ki4, x4) = (kr[..n].chunks_exact(4), ki[..n].chunks_exact(4), x.chunks_exact(4));
+    let (rr, ri, rx) = (kr4.remainder(), ki4.remainder(), x4.remainder());
+    for ((a, b), c) in kr4.zip(ki4).zip(x4) {
+        for l in 0..4 {
+            ar[l] += a[l] * c[l];
+            ai[l] += b[l] * c[l];
+        }
+    }
+    let (mut sr, mut si) = (ar[0] + ar[1] + ar[2] + ar[3], ai[0] + ai[1] + ai[2] + ai[3]);
+    for ((a, b), c) in rr.iter().zip(ri).zip(rx) {
+        sr += a * c;
+        si += b * c;
+    }
+    (sr, si)
+}
+
+/// Per-segment trend coefficients (mean, slope per sample about the segment centre).
+fn segment_trend(x: &[f64], detrend: Detrend) -> (f64, f64) {
+    match detrend {
+        Detrend::None => (0.0, 0.0),
+        Detrend::Mean => (x.iter().sum::<f64>() / x.len() as f64, 0.0),
+        Detrend::Linear => {
+            let n = x.len() as f64;
+            let c = (n - 1.0) / 2.0;
+            let mean = x.iter().sum::<f64>() / n;
+            let (mut sxy, mut sxx) = (0.0, 0.0);
+            for (i, v) in x.iter().enumerate() {
+                let d = i as f64 - c;
+                sxy += d * v;
+                sxx += d * d;
+            }
+            (mean, if sxx > 0.0 { sxy / sxx } else { 0.0 })
+        }
+    }
+}
+
+/// Spectral matrix of all `channels[record][channel]` for a window of `len` samples at the grid
+/// frequencies `omega[first..]`.
+pub(crate) fn window_spectra(
+    channels: &[Vec<Vec<f64>>],
+    dt: f64,
+    omega: &[f64],
+    len: usize,
+    first: usize,
+    overlap: f64,
+    segment_detrend: Detrend,
+) -> WindowSpectra {
+    let nc = channels[0].len();
+    let w = hann(len);
+    let w2: f64 = w.iter().map(|v| v * v).sum();
+    let hop = hop(len, overlap);
+    let starts: Vec<Vec<usize>> = channels.iter().map(|rec| segment_starts(rec[0].len(), len, hop)).collect();
+    let per_record: Vec<usize> = starts.iter().map(Vec::len).collect();
+    let n_segments: usize = per_record.iter().sum();
+    let n_eff = effective_averages(&w, hop, &per_record);
+
+    // Trend coefficients of every (segment, channel), frequency-independent.
+    let trends: Vec<Vec<Vec<(f64, f64)>>> = channels
+        .iter()
+        .zip(&starts)
+        .map(|(rec, st)| {
+            st.iter().map(|&s| rec.iter().map(|x| segment_trend(&x[s..s + len], segment_detrend)).collect()).collect()
+        })
+        .collect();
+
+    let m = nc * nc;
+    let n_freq = omega.len() - first;
+    let mut s = vec![Complex64::new(0.0, 0.0); n_freq * m];
+    let mut e = vec![Complex64::new(0.0, 0.0); len];
+    let (mut kr, mut ki) = (vec![0.0; len], vec![0.0; len]);
+    let mut x = vec![Complex64::new(0.0, 0.0); nc];
+    let centre = (len as f64 - 1.0) / 2.0;
+    let scale = if n_segments > 0 { dt / (std::f64::consts::PI * w2 * n_segments as f64) } else { 0.0 };
+    for (kk, om) in omega[first..].iter().enumerate() {
+        phasors(om * dt, &mut e);
+        let (mut k0, mut k1) = (Complex64::new(0.0, 0.0), Complex64::new(0.0, 0.0));
+        for n in 0..len {
+            let v = e[n] * w[n];
+            kr[n] = v.re;
+            ki[n] = v.im;
+            k0 += v;
+            k1 += v * (n as f64 - centre);
+        }
+        let acc = &mut s[kk * m..(kk + 1) * m];
+        for ((rec, st), tr) in channels.iter().zip(&starts).zip(&trends) {
+            for (&start, trc) in st.iter().zip(tr) {
+                for (c, xc) in x.iter_mut().enumerate() {
+                    let (re, im) = dot2(&kr, &ki, &rec[c][start..start + len]);
+                    let (mean, slope) = trc[c];
+                    *xc = Complex64::new(re, im) - k0 * mean - k1 * slope;
+                }
+                for a in 0..nc {
+                    let xa = x[a].conj();
+                    for b in 0..nc {
+                        acc[a * nc + b] += xa * x[b];
+                    }
+                }
+            }
+        }
+        for v in acc.iter_mut() {
+            *v *= scale;
+        }
+    }
+    WindowSpectra { window_s: len as f64 * dt, samples: len, n_segments, n_eff, first, nc, s }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn segments_stay_inside_their_record_and_are_centred() {
+        assert_eq!(segment_starts(10, 4, 2), vec![0, 2, 4, 6]);
+        assert_eq!(segment_starts(11, 4, 2), vec![0, 2, 4, 6]);
+        assert_eq!(segment_starts(12, 4, 3), vec![1, 4, 7]);
+        assert_eq!(segment_starts(3, 4, 2), Vec::<usize>::new());
+        for (n, len, h) in [(1000, 300, 60), (999, 1000, 1), (5000, 1234, 247)] {
+            for s in segment_starts(n, len, h) {
+                assert!(s + len <= n);
+            }
+        }
+    }
+
+    /// Without overlap the segments are independent: n_eff = K. With Hann overlapped, for large K
+    /// the variance ratio K/n_eff → 1 + 2 Σ_j ρ(jD): 1.0555 at 50 % (ρ(L/2) = 0.1667²) and 2.4053
+    /// at 80 %, both computed offline with numpy for a 10 000-point symmetric Hann window.
+    #[test]
+    fn welch_effective_averages() {
+        let w = hann(1000);
+        approx::assert_relative_eq!(effective_averages(&w, 1000, &[7, 3]), 10.0, max_relative = 1e-12);
+        let k = 10_000;
+        let n50 = effective_averages(&w, 500, &[k]);
+        approx::assert_relative_eq!(k as f64 / n50, 1.0555, max_relative = 2e-3);
+        let n80 = effective_averages(&w, 200, &[k]);
+        approx::assert_relative_eq!(k as f64 / n80, 2.4053, max_relative = 2e-3);
+    }
+}

@@ -1,0 +1,238 @@
+//! CSV time histories: a header row (or column names given by the caller for headerless files such
+//! as ArduPilot's `x8yaw.csv`), an optional `# units: t=s, u=deg, y=deg/s` comment line, any
+//! other `#` lines ignored. One time column (seconds; `ms`/`us` if the units line says so),
+//! strictly increasing; every other column is a channel. Every value must be a finite number;
+//! errors name the file, the line and the column.
+
+use std::collections::HashMap;
+
+use crate::{Field, LogError, OpenOptions, Parts, Stream};
+
+/// Reads CSV `bytes` (from file `path`, for messages) into one stream named "".
+pub(crate) fn parse(path: &str, bytes: &[u8], options: &OpenOptions) -> Result<Parts, LogError> {
+    let err = |line: usize, column: Option<&str>, message: String| LogError::Csv {
+        path: path.to_string(),
+        line,
+        column: column.map(str::to_string),
+        message,
+    };
+    let units = units_line(bytes);
+    let mut reader = csv::ReaderBuilder::new()
+        .has_headers(false)
+        .flexible(true)
+        .trim(csv::Trim::All)
+        .comment(Some(b'#'))
+        .from_reader(bytes);
+    let mut records = reader.records();
+
+    // Column names: given, or the first record.
+    let names = match &options.columns {
+        Some(cols) => cols.clone(),
+        None => {
+            let rec = match records.next() {
+                Some(r) => r.map_err(|e| csv_error(path, e))?,
+                None => return Err(err(1, None, "empty file: expected a header row".into())),
+            };
+            let line = line_of(&rec);
+            let names: Vec<String> = rec.iter().map(str::to_string).collect();
+            if names.iter().all(|n| n.parse::<f64>().is_ok()) {
+                return Err(err(
+                    line,
+                    None,
+                    format!(
+                        "the first row is numbers, not a header: name the {} columns \
+                         (e.g. --columns t,u,y)",
+                        names.len()
+                    ),
+                ));
+            }
+            names
+        }
+    };
+    if let Some(i) = names.iter().position(|n| n.is_empty()) {
+        return Err(err(1, None, format!("column {} has no name", i + 1)));
+    }
+    let mut seen = HashMap::new();
+    for n in &names {
+        if seen.insert(n.as_str(), ()).is_some() {
+            return Err(err(1, Some(n), "duplicate column name".into()));
+        }
+    }
+    let time_idx = match &options.time_column {
+        Some(tc) => names.iter().position(|n| n == tc).ok_or_else(|| {
+            err(1, None, format!("no time column '{tc}' (columns: {})", names.join(", ")))
+        })?,
+        None if options.columns.is_some() => 0,
+        None => names
+            .iter()
+            .position(|n| n.eq_ignore_ascii_case("t") || n.eq_ignore_ascii_case("time"))
+            .ok_or_else(|| {
+                err(
+                    1,
+                    None,
+                    format!(
+                        "no time column: expected one named 't' or 'time' (columns: {})",
+                        names.join(", ")
+                    ),
+                )
+            })?,
+    };
+    let time_scale = match units.get(&names[time_idx]).map(String::as_str) {
+        None | Some("") | Some("s") => 1.0,
+        Some("ms") => 1e-3,
+        Some("us") | Some("µs") => 1e-6,
+        Some("ns") => 1e-9,
+        Some(u) => {
+            return Err(err(
+                1,
+                Some(&names[time_idx]),
+                format!("time unit '{u}' is not one of s, ms, us, ns"),
+            ));
+        }
+    };
+
+    let ncol = names.len();
+    let mut columns: Vec<Vec<f64>> = vec![Vec::new(); ncol];
+    let mut prev: Option<(f64, usize)> = None;
+    for rec in records {
+        let rec = rec.map_err(|e| csv_error(path, e))?;
+        let line = line_of(&rec);
+        if rec.len() == 1 && rec.get(0) == Some("") {
+            continue; // blank line
+        }
+        if rec.len() != ncol {
+            return Err(err(line, None, format!("{} fields, expected {ncol} (one per column)", rec.len())));
+        }
+        for (j, field) in rec.iter().enumerate() {
+            let v: f64 = field.parse().map_err(|_| {
+                if field.is_empty() {
+                    err(line, Some(&names[j]), "empty value, expected a number".into())
+                } else {
+                    err(line, Some(&names[j]), format!("'{field}' is not a number"))
+                }
+            })?;
+            if !v.is_finite() {
+                return Err(err(line, Some(&names[j]), format!("value '{field}' is not finite")));
+            }
+            columns[j].push(if j == time_idx { v * time_scale } else { v });
+        }
+        let t = *columns[time_idx].last().expect("just pushed");
+        if let Some((tp, lp)) = prev {
+            if t == tp {
+                return Err(err(
+                    line,
+                    Some(&names[time_idx]),
+                    format!("duplicated time {t} s (also on line {lp}); time must be strictly increasing"),
+                ));
+            }
+            if t < tp {
+                return Err(err(
+                    line,
+                    Some(&names[time_idx]),
+                    format!("time goes backwards: {t} s after {tp} s on line {lp}"),
+                ));
+            }
+        }
+        prev = Some((t, line));
+    }
+    if columns[time_idx].is_empty() {
+        return Err(err(1, None, "no data rows".into()));
+    }
+    let time = std::mem::take(&mut columns[time_idx]);
+    let fields = names
+        .iter()
+        .zip(columns)
+        .enumerate()
+        .filter(|(j, _)| *j != time_idx)
+        .map(|(_, (name, data))| Field {
+            name: name.clone(),
+            unit: units.get(name).cloned().unwrap_or_default(),
+            data,
+        })
+        .collect();
+    let stream = Stream { message: String::new(), instance: 0, time, fields, text: Vec::new() };
+    Ok(Parts { streams: vec![stream], ..Parts::default() })
+}
+
+fn line_of(rec: &csv::StringRecord) -> usize {
+    rec.position().map(|p| p.line() as usize).unwrap_or(0)
+}
+
+fn csv_error(path: &str, e: csv::Error) -> LogError {
+    let line = e.position().map(|p| p.line() as usize).unwrap_or(0);
+    LogError::Csv { path: path.to_string(), line, column: None, message: e.to_string() }
+}
+
+/// The `# units: a=u1, b=u2` map from the comment lines at the top of the file.
+fn units_line(bytes: &[u8]) -> HashMap<String, String> {
+    let text = String::from_utf8_lossy(&bytes[..bytes.len().min(1 << 16)]);
+    let mut map = HashMap::new();
+    for line in text.lines() {
+        let line = line.trim();
+        let Some(comment) = line.strip_prefix('#') else { break };
+        let Some(list) = comment.trim_start().strip_prefix("units:") else { continue };
+        for item in list.split(',') {
+            if let Some((k, v)) = item.split_once('=') {
+                map.insert(k.trim().to_string(), v.trim().to_string());
+            }
+        }
+    }
+    map
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn read(text: &str, columns: Option<&[&str]>) -> Result<Stream, LogError> {
+        let options = OpenOptions {
+            columns: columns.map(|c| c.iter().map(|s| s.to_string()).collect()),
+            ..OpenOptions::default()
+        };
+        parse("x.csv", text.as_bytes(), &options).map(|mut p| p.streams.remove(0))
+    }
+
+    #[test]
+    fn header_and_units() {
+        let s = read("# units: t=s, u=deg, y=rad/s\n# a comment\nt,u,y\n0,1,2\n0.5,3,4\n", None).unwrap();
+        assert_eq!(s.time, vec![0.0, 0.5]);
+        assert_eq!(s.fields[0].name, "u");
+        assert_eq!(s.fields[0].unit, "deg");
+        assert_eq!(s.fields[1].unit, "rad/s");
+        assert_eq!(s.fields[1].data, vec![2.0, 4.0]);
+    }
+
+    #[test]
+    fn time_column_by_name_and_unit() {
+        let s = read("# units: time=ms\nu,time\n1,10\n2,20\n", None).unwrap();
+        assert_eq!(s.time, vec![0.01, 0.02]);
+        assert_eq!(s.fields.len(), 1);
+    }
+
+    #[test]
+    fn headerless_needs_columns() {
+        let e = read("0,1\n1,2\n", None).unwrap_err().to_string();
+        assert!(e.contains("x.csv:1:") && e.contains("--columns"), "{e}");
+        let s = read("0,1\n1,2\n", Some(&["t", "u"])).unwrap();
+        assert_eq!(s.fields[0].data, vec![1.0, 2.0]);
+    }
+
+    #[test]
+    fn errors_name_line_and_column() {
+        let e = read("t,u\n0,1\n1,nan\n", None).unwrap_err().to_string();
+        assert!(e.starts_with("x.csv:3: column 'u':") && e.contains("not finite"), "{e}");
+        let e = read("t,u\n0,1\n0,2\n", None).unwrap_err().to_string();
+        assert!(e.starts_with("x.csv:3: column 't':") && e.contains("duplicated time"), "{e}");
+        let e = read("t,u\n0,1\n1,2\n0.5,3\n", None).unwrap_err().to_string();
+        assert!(e.starts_with("x.csv:4:") && e.contains("backwards"), "{e}");
+        let e = read("t,u\n0,1\n1,2,3\n", None).unwrap_err().to_string();
+        assert!(e.starts_with("x.csv:3:") && e.contains("3 fields, expected 2"), "{e}");
+        let e = read("t,u\n0,abc\n", None).unwrap_err().to_string();
+        assert!(e.contains("'abc' is not a number"), "{e}");
+        let e = read("a,b\n0,1\n", None).unwrap_err().to_string();
+        assert!(e.contains("no time column"), "{e}");
+        // Line numbers count comment lines too.
+        let e = read("# c\n# d\nt,u\n0,1\n0,1\n", None).unwrap_err().to_string();
+        assert!(e.starts_with("x.csv:5:"), "{e}");
+    }
+}

@@ -1,0 +1,271 @@
+//! Known-answer and sanity tests of the eVTOL model: the paper's Table 1 trim and Table 2
+//! derivatives, conservation laws, a 60 s trimmed hover, cant (Eq. 13), bad files, and the
+//! agreement of the linearised model with an H1 estimate from a nonlinear sweep.
+
+use super::analysis::{control_power, fly, linearize};
+use super::*;
+use crate::registry::{Aircraft, FlightPlan, Model, ModelError, Reduction, StabilizerSettings, TrimRequest, fly_excitation};
+use idtool_signal::excitation::LogSweep;
+use nalgebra::{Complex, DMatrix};
+
+fn text(name: &str) -> String {
+    std::fs::read_to_string(format!("{}/../../models/{name}", env!("CARGO_MANIFEST_DIR"))).unwrap()
+}
+
+fn from_text(t: &str) -> Result<Evtol, ModelError> {
+    match Model::from_toml_str(t)? {
+        Model::Evtol(m) => Ok(*m),
+        _ => panic!("not an eVTOL model"),
+    }
+}
+
+fn load(name: &str) -> Evtol {
+    from_text(&text(name)).unwrap()
+}
+
+fn deg(x: f64) -> f64 {
+    x * PI / 180.0
+}
+
+/// The 8-state VP model's A and B (B per degree).
+fn eight(m: &Evtol) -> (DMatrix<f64>, DMatrix<f64>) {
+    let t = m.trim(&TrimRequest::default()).unwrap();
+    let lin = linearize(m, &t, Reduction::EightState).unwrap();
+    (lin.ss.a.clone(), &lin.ss.b * deg(1.0))
+}
+
+#[test]
+fn hover_trim_matches_table_1() {
+    let m = load("nasa-quad-vp.toml");
+    let t = m.trim(&TrimRequest::default()).unwrap();
+    assert!(t.status.is_converged());
+    for k in 1..=4 {
+        assert!((t.value(&format!("Omega{k}")).unwrap() - 137.0 / 1.92).abs() < 1e-9);
+        assert!((t.value(&format!("tip_speed{k}")).unwrap() - 137.0).abs() < 1e-9);
+        assert!((t.value(&format!("I{k}")).unwrap() - 118.0).abs() < 1e-3);
+    }
+    assert!((t.value("T_total").unwrap() - 5571.0).abs() < 1e-3);
+    let fm = t.value("FM").unwrap();
+    assert!((0.70..0.82).contains(&fm), "figure of merit {fm}");
+    assert!((t.value("motor_efficiency").unwrap() - 0.95).abs() < 1e-6);
+    // Electrical hover power below the paper's peak (heave manoeuvre) power of 56.7 kW (Table 9).
+    let p = t.value("P_elec_total").unwrap();
+    assert!((40e3..56.7e3).contains(&p), "hover power {p} W");
+}
+
+#[test]
+fn eight_state_model_matches_table_2() {
+    let (a, b) = eight(&load("nasa-quad-vp.toml"));
+    // States u v w p q r φ θ = 0..7; inputs θ0 θ1s θ1c θ0d. (paper perturbation value, idtool)
+    let checks: [(&str, f64, f64, bool); 9] = [
+        ("X_u", -0.0384, a[(0, 0)], true),
+        ("X_q", 0.0543, a[(0, 4)], false),
+        ("Z_w", -0.2998, a[(2, 2)], true),
+        ("M_u", 0.0631, a[(4, 0)], true),
+        ("M_q", -1.4042, a[(4, 4)], true),
+        ("N_r", -0.1768, a[(5, 5)], true),
+        ("Z_theta0", -0.8718, b[(2, 0)], true),
+        ("M_theta1c", -1.049, b[(4, 2)], true),
+        ("N_theta0d", 0.0439, b[(5, 3)], true),
+    ];
+    for (name, paper, ours, factor2) in checks {
+        assert_eq!(paper.signum(), ours.signum(), "{name}: paper {paper}, idtool {ours}");
+        if factor2 {
+            let r = ours / paper;
+            assert!((0.5..=2.0).contains(&r), "{name}: paper {paper}, idtool {ours} (ratio {r:.2})");
+        }
+    }
+    // Symmetry constraints of the paper's MIMO fit.
+    assert!((a[(1, 1)] - a[(0, 0)]).abs() < 1e-6 && (b[(3, 1)] - b[(4, 2)]).abs() < 1e-6);
+    // Heave mode: w row decoupled, pole Z_w.
+    let heave = a[(2, 2)];
+    assert!((-0.6..=-0.15).contains(&heave), "heave pole {heave}");
+}
+
+#[test]
+fn vrpm_motor_poles_near_one_over_tau() {
+    let m = load("nasa-quad-vrpm.toml");
+    let t = m.trim(&TrimRequest::default()).unwrap();
+    let lin = linearize(&m, &t, Reduction::Condensed).unwrap();
+    assert_eq!(lin.ss.nstates(), 16);
+    let tau = m.motor_time_constant();
+    let ev = lin.ss.a.complex_eigenvalues();
+    // Four real poles within 15 % of −1/τ (aerodynamic torque adds ∂Q/∂Ω damping).
+    let near = ev.iter().filter(|z| z.im.abs() < 1e-6 && (z.re * tau + 1.0).abs() < 0.15).count();
+    assert!(near >= 4, "poles {ev:?}, 1/tau = {}", 1.0 / tau);
+}
+
+#[test]
+fn cant_raises_yaw_control_power_per_eq_13() {
+    let (_, b0) = eight(&load("nasa-quad-vp.toml"));
+    let canted = from_text(&text("nasa-quad-vp.toml").replace("cant_deg = 0.0", "cant_deg = 15.0")).unwrap();
+    let (_, b15) = eight(&canted);
+    let (n0, n15) = (b0[(5, 3)], b15[(5, 3)]);
+    // Eq. 13: N = N_rotors (∂Q/∂θ0d cos γ + l ∂T/∂θ0d sin γ) / I_zz; the thrust term dominates.
+    let m = load("nasa-quad-vp.toml");
+    let dt_dtheta = -b0[(2, 0)] * m.mass / 4.0; // N per deg and rotor
+    let eq13 = n0 * 15f64.to_radians().cos() + 4.0 * m.arm * dt_dtheta * 15f64.to_radians().sin() / m.inertia[(2, 2)];
+    assert!(n15 > 3.0 * n0, "N_θ0d {n0} → {n15}");
+    assert!((n15 / eq13 - 1.0).abs() < 0.1, "N_θ0d canted {n15}, Eq. 13 {eq13}");
+}
+
+#[test]
+fn hover_stays_trimmed_for_60_s() {
+    let m = load("nasa-quad-vp.toml");
+    let t = m.trim(&TrimRequest::default()).unwrap();
+    let plan = FlightPlan { time: vec![0.0, 60.0], excitation: vec![], duration: 60.0, stabilize: None, step: None, log_rate_hz: Some(10.0) };
+    let f = fly(&m, &t, &plan, None).unwrap();
+    assert!(f.stop.is_finished());
+    for ch in ["u", "v", "w", "p", "q", "r", "phi", "theta", "x", "y", "z"] {
+        let worst = f.log.data(ch).unwrap().iter().fold(0.0f64, |a, v| a.max(v.abs()));
+        assert!(worst < 1e-5, "{ch} drifted to {worst}");
+    }
+    let om = f.log.data("Omega1").unwrap();
+    assert!((om.last().unwrap() - m.omega_ref).abs() < 1e-6);
+}
+
+/// The airframe in vacuum (no aerodynamic loads), with hinge-offset springs removed and the
+/// motors at their no-load voltage: a free rigid body.
+fn vacuum() -> (EvtolSim, Vec<f64>) {
+    let mut m = load("nasa-quad-vrpm.toml");
+    m.rho = 0.0;
+    m.aero.rho = 0.0;
+    m.aero.nu = 1.0;
+    let sim = EvtolSim::new(m);
+    let mut x = vec![0.0; sim.n_states()];
+    x[6] = 1.0;
+    for k in 0..4 {
+        x[sim_index::OMEGA + k] = sim.model.omega_ref;
+        x[sim_index::ROTOR + k * ROTOR_STATES + 6] = 0.05;
+    }
+    (sim, x)
+}
+
+fn run_free(sim: &EvtolSim, x0: &[f64], t_end: f64) -> idtool_sim::SimResult {
+    let u = [sim.model.ke * sim.model.omega_ref, 0.0, 0.0, 0.0];
+    let settings = idtool_sim::SimSettings { t_end, method: idtool_sim::Method::Rk4 { step: 0.002 }, ..Default::default() };
+    idtool_sim::simulate(sim, x0, &mut |_t: f64, _x: &[f64], v: &mut [f64]| v.copy_from_slice(&u), &settings, 0.1, None).unwrap()
+}
+
+#[test]
+fn free_fall_conserves_energy_and_follows_gravity() {
+    let (sim, mut x) = vacuum();
+    x[0] = 3.0; // forward throw, m/s
+    let r = run_free(&sim, &x, 2.0);
+    assert!(r.stop.is_finished(), "{}", r.stop);
+    let g = sim.model.gravity;
+    let xe = &r.x_end;
+    assert!((xe[2] - g * 2.0).abs() < 1e-9, "w = {}", xe[2]);
+    assert!((xe[12] - 0.5 * g * 4.0).abs() < 1e-9, "z = {}", xe[12]);
+    assert!((xe[10] - 6.0).abs() < 1e-9);
+    let e = |s: &[f64]| 0.5 * (s[0] * s[0] + s[1] * s[1] + s[2] * s[2]) - g * s[12];
+    assert!((e(xe) - e(&x)).abs() < 1e-9);
+}
+
+#[test]
+fn pure_rotation_conserves_angular_momentum_and_energy() {
+    let (sim, mut x) = vacuum();
+    x[3] = 0.3;
+    x[4] = -0.2;
+    x[5] = 0.5;
+    let r = run_free(&sim, &x, 10.0);
+    assert!(r.stop.is_finished(), "{}", r.stop);
+    let i = sim.model.inertia;
+    let body = |s: &[f64]| nalgebra::Vector3::new(s[3], s[4], s[5]);
+    let energy = |s: &[f64]| 0.5 * body(s).dot(&(i * body(s)));
+    // Angular momentum in earth axes: R (I ω); the counter-rotating rotors' spin cancels.
+    let h_earth = |s: &[f64]| {
+        let q = UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(s[6], s[7], s[8], s[9]));
+        q * (i * body(s))
+    };
+    let (h0, h1) = (h_earth(&x), h_earth(&r.x_end));
+    assert!((h1 - h0).norm() < 1e-6 * h0.norm(), "H {h0} → {h1}");
+    assert!((energy(&r.x_end) / energy(&x) - 1.0).abs() < 1e-7);
+}
+
+#[test]
+fn same_inputs_give_bit_identical_logs() {
+    let m = load("nasa-quad-vp.toml");
+    let t = m.trim(&TrimRequest::default()).unwrap();
+    let sweep = LogSweep { repeats: 1, ..LogSweep::new(1.0, 10.0, deg(0.5)) };
+    let a = fly_excitation(&m, &t, "theta1c", &sweep, Some(StabilizerSettings::default()), None).unwrap();
+    let b = fly_excitation(&m, &t, "theta1c", &sweep, Some(StabilizerSettings::default()), None).unwrap();
+    assert!(a.stop.is_finished());
+    assert_eq!(a.log, b.log);
+}
+
+#[test]
+fn bad_model_files_are_clear_errors() {
+    let vp = text("nasa-quad-vp.toml");
+    let e = from_text(&vp.replace("taper = 0.75", "taper = 0.75\ntapper = 1.0")).unwrap_err();
+    assert!(e.to_string().contains("tapper"), "{e}");
+    let e = from_text(&vp.replace("radius_m = 1.92", "radius_m = -1.92")).unwrap_err();
+    assert!(e.to_string().contains("rotor.radius_m"), "{e}");
+    let e = from_text(&vp.replace("solidity = 0.0646", "")).unwrap_err();
+    assert!(e.to_string().contains("solidity"), "{e}");
+    let e = from_text(&vp.replace("kind = \"evtol\"", "kind = \"zeppelin\"")).unwrap_err();
+    assert!(e.to_string().contains("zeppelin"), "{e}");
+    // Weight beyond what the rotors can lift within the collective range.
+    let e = from_text(&vp.replace("gross_weight_n = 5571.0", "gross_weight_n = 40000.0")).unwrap_err();
+    assert!(e.to_string().contains("rotor") || e.to_string().contains("collective"), "{e}");
+}
+
+#[test]
+fn diverging_bare_airframe_stops_with_time_and_state() {
+    let m = load("nasa-quad-vp.toml");
+    let t = m.trim(&TrimRequest::default()).unwrap();
+    let sweep = LogSweep { repeats: 1, ..LogSweep::new(0.3, 10.0, deg(2.0)) };
+    let f = fly_excitation(&m, &t, "theta1s", &sweep, None, None).unwrap();
+    assert!(!f.stop.is_finished());
+    let msg = f.stop.to_string();
+    assert!(msg.contains("t = "), "{msg}");
+    f.log.validate().unwrap();
+}
+
+/// Windowed Fourier coefficient Σ w x e^{−iωt} of one segment.
+fn dft(t: &[f64], x: &[f64], w: &[f64], omega: f64) -> Complex<f64> {
+    t.iter().zip(x).zip(w).map(|((t, x), w)| Complex::from_polar(w * x, -omega * t)).sum()
+}
+
+#[test]
+fn linear_model_agrees_with_h1_from_nonlinear_sweep() {
+    let m = load("nasa-quad-vp.toml");
+    let t = m.trim(&TrimRequest::default()).unwrap();
+    let sweep = LogSweep { repeats: 1, ..LogSweep::new(0.5, 15.0, deg(0.5)) };
+    let f = fly_excitation(&m, &t, "theta1s", &sweep, Some(StabilizerSettings::default()), None).unwrap();
+    assert!(f.stop.is_finished(), "{}", f.stop);
+    let (time, u, p) = (&f.log.time, f.log.data("theta1s").unwrap(), f.log.data("p").unwrap());
+    // Welch: 20 s Hann segments, 50 % overlap; H1 = G_up / G_uu.
+    let dt = time[1] - time[0];
+    let nseg = (20.0 / dt) as usize;
+    let win: Vec<f64> = (0..nseg).map(|k| 0.5 - 0.5 * (2.0 * PI * k as f64 / (nseg - 1) as f64).cos()).collect();
+    let lin = linearize(&m, &t, Reduction::EightState).unwrap();
+    let ss = &lin.ss;
+    let act = m.actuator.unwrap();
+    for omega in [1.0, 2.0, 3.0, 5.0] {
+        let (mut guu, mut gup) = (0.0, Complex::new(0.0, 0.0));
+        let mut start = 0;
+        while start + nseg <= time.len() {
+            let ts = &time[start..start + nseg];
+            let us = dft(ts, &u[start..start + nseg], &win, omega);
+            let ps = dft(ts, &p[start..start + nseg], &win, omega);
+            guu += us.norm_sqr();
+            gup += us.conj() * ps;
+            start += nseg / 2;
+        }
+        let h1 = gup / guu;
+        // Linear: p/θ1s of the 8-state model in series with the actuator's second order.
+        let s = Complex::new(0.0, omega);
+        let a = ss.a.map(|v| Complex::new(v, 0.0));
+        let mut sia = DMatrix::<Complex<f64>>::identity(8, 8) * s - a;
+        sia.try_inverse_mut();
+        let hp = (sia * ss.b.map(|v| Complex::new(v, 0.0)))[(3, 1)];
+        let wn = act.omega_n;
+        let ha = Complex::new(wn * wn, 0.0) / (s * s + s * (2.0 * act.zeta * wn) + wn * wn);
+        let hl = hp * ha;
+        let mag_db = 20.0 * (h1.norm() / hl.norm()).log10();
+        let dphase = (h1 / hl).arg().to_degrees();
+        assert!(mag_db.abs() < 1.5 && dphase.abs() < 10.0, "ω = {omega}: H1 {h1}, linear {hl}: {mag_db:.2} dB, {dphase:.1}°");
+    }
+    let _ = control_power(&m, &t).unwrap();
+}

@@ -1,0 +1,1 @@
+//! Tests of the WRFV against the digest oracles (being written).
