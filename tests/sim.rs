@@ -1,1 +1,93 @@
-//! End-to-end tests (being written).
+//! End-to-end tests of `idtool trim | linearize | sweep | simulate` on the NASA quadcopter models
+//! (paper Table 1 trim, Table 2 derivatives, logs, bad input with exit code 2).
+
+use crate::util::idtool;
+
+fn json(args: &[&str]) -> serde_json::Value {
+    let out = idtool().args(args).output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    serde_json::from_slice(&out.stdout).unwrap()
+}
+
+#[test]
+fn trim_vp_hover_json() {
+    let v = json(&["trim", "--model", "models/nasa-quad-vp.toml", "--json"]);
+    assert_eq!(v["status"], "Converged");
+    let val = |n: &str| v["values"][n]["value"].as_f64().unwrap();
+    assert!((val("Omega1") - 71.354).abs() < 1e-3);
+    assert!((val("T_total") - 5571.0).abs() < 1e-3);
+    assert!(val("Q1") > 100.0 && val("P_elec1") > 10e3 && (val("I1") - 118.0).abs() < 0.01);
+    assert_eq!(v["values"]["Q1"]["unit"], "N*m");
+}
+
+#[test]
+fn linearize_eight_state_json_per_degree() {
+    let v = json(&["linearize", "--model", "models/nasa-quad-vp.toml", "--condense", "rotor", "--states", "u,v,w,p,q,r,phi,theta", "--json"]);
+    assert_eq!(v["states"].as_array().unwrap().len(), 8);
+    assert_eq!(v["inputs"], serde_json::json!(["theta0", "theta1s", "theta1c", "theta0d"]));
+    let b = &v["b_per_deg"];
+    let m_theta1c = b[4][2].as_f64().unwrap();
+    assert!((m_theta1c + 1.049).abs() < 0.05, "M_θ1c = {m_theta1c}");
+    let z_w = v["a"][2][2].as_f64().unwrap();
+    assert!((-0.6..-0.15).contains(&z_w));
+    assert!(v["c"].as_array().unwrap().len() == v["outputs"].as_array().unwrap().len());
+}
+
+#[test]
+fn sweep_writes_a_log_with_units_and_identification_input() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("yaw.csv");
+    let v = json(&[
+        "sweep", "--model", "models/nasa-quad-vp.toml", "--input", "theta0d", "--amplitude", "1", "--unit", "deg", "--wmin", "1",
+        "--wmax", "10", "--repeats", "1", "--stabilize", "-o", out.to_str().unwrap(), "--json",
+    ]);
+    assert!(v["samples"].as_u64().unwrap() > 1000);
+    let text = std::fs::read_to_string(&out).unwrap();
+    let mut lines = text.lines();
+    assert!(lines.next().unwrap().starts_with("# units: t=s"));
+    let header = lines.next().unwrap();
+    for ch in ["theta0d", "theta0d_exc", "r", "I0d", "P_total", "Omega1"] {
+        assert!(header.split(',').any(|h| h == ch), "missing {ch} in {header}");
+    }
+}
+
+#[test]
+fn simulate_doublet_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("d.csv");
+    let v = json(&["simulate", "--model", "models/nasa-quad-vp.toml", "--input-file", "models/inputs/roll-doublet.csv", "-o", out.to_str().unwrap(), "--json"]);
+    assert_eq!(v["stop"], "finished");
+    assert!(std::fs::read_to_string(&out).unwrap().lines().count() > 900);
+}
+
+#[test]
+fn bad_model_and_impossible_trim_exit_2() {
+    let dir = tempfile::tempdir().unwrap();
+    let good = std::fs::read_to_string(crate::util::repo().join("models/nasa-quad-vp.toml")).unwrap();
+    for (name, text, needle) in [
+        ("unknown.toml", good.replace("taper = 0.75", "taper = 0.75\ntapper = 1.0"), "tapper"),
+        ("negative.toml", good.replace("radius_m = 1.92", "radius_m = -1.92"), "rotor.radius_m"),
+        ("missing.toml", good.replace("solidity = 0.0646", ""), "solidity"),
+        ("heavy.toml", good.replace("gross_weight_n = 5571.0", "gross_weight_n = 40000.0"), "rotor"),
+    ] {
+        let p = dir.path().join(name);
+        std::fs::write(&p, text).unwrap();
+        let out = idtool().args(["trim", "--model", p.to_str().unwrap()]).output().unwrap();
+        assert_eq!(out.status.code(), Some(2), "{name}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.contains(needle) && err.contains(name), "{name}: {err}");
+    }
+}
+
+#[test]
+fn diverging_bare_airframe_sweep_says_when_and_what() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("bare.csv");
+    let o = idtool()
+        .args(["sweep", "--model", "models/nasa-quad-vp.toml", "--input", "theta1s", "--amplitude", "2", "--wmin", "0.3", "--wmax", "10", "--repeats", "1", "-o", out.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("stopped early") && err.contains("t = "), "{err}");
+}

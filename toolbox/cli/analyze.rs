@@ -18,7 +18,7 @@ use std::path::{Path, PathBuf};
 
 /// Arguments of `idtool analyze`.
 #[derive(clap::Args)]
-#[command(after_help = "SYSTEM.toml holds either a transfer function\n  num = [..], den = [..] (descending powers of s), optional delay_s = .. (s)\nor a state-space model\n  a, b, c, d = [[..], ..] (rows; d optional, zeros), optional states/inputs/outputs names,\n  input/output to pick one channel of a MIMO model, optional delay_s (input delay, s);\nand optionally [frequency] min_rad_s, max_rad_s, points_per_decade.\n\nExample:\n  idtool analyze models/systems/python_control_sys4.toml --json --bode /tmp/sys4_bode.svg --nichols /tmp/sys4_nichols.svg")]
+#[command(after_help = "SYSTEM.toml holds either a transfer function\n  num = [..], den = [..] (descending powers of s), optional delay_s = .. (s)\nor a state-space model\n  a, b, c, d = [[..], ..] (rows; d optional, zeros), optional states/inputs/outputs names,\n  input/output to pick one channel of a MIMO model, optional delay_s (input delay, s);\nand optionally [frequency] min_rad_s, max_rad_s, points_per_decade.\n\nExample:\n  idtool analyze models/systems/python_control_sys4.toml --bode /tmp/sys4.svg")]
 pub struct Args {
     /// The system file (TOML).
     pub system: PathBuf,
@@ -309,7 +309,14 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let list = |v: Vec<f64>| if v.is_empty() { "none".to_string() } else { v.iter().map(|w| format!("{w:.6}")).collect::<Vec<_>>().join(", ") };
     println!("{title} ({kind}{}), ω in [{lo:.4e}, {hi:.4e}] rad/s", if delay_s > 0.0 { format!(", delay {delay_s} s") } else { String::new() });
     println!();
-    println!("poles ({}, {}):", poles.len(), if stable { "stable" } else { "unstable" });
+    let stability = if stable {
+        "stable"
+    } else if poles.iter().any(|p| p.re > 0.0) {
+        "unstable"
+    } else {
+        "marginally stable: poles on the imaginary axis"
+    };
+    println!("poles ({}, {stability}):", poles.len());
     for d in idtool_lti::tf::damp(&poles) {
         println!("  {:>14.6} {:>+14.6}j   ωn {:>12.6} rad/s   ζ {:>9.6}", d.pole.re, d.pole.im, d.omega_n, d.zeta);
     }
@@ -322,7 +329,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     println!("  phase margin           {} at {}", inf_or(m.phase_margin_deg, "deg", m.gain_crossovers.is_empty()), f(m.gain_crossover_rad_s, "rad/s"));
     println!("  delay margin           {}", inf_or(m.delay_margin_s, "s", m.gain_crossovers.is_empty()));
     println!("  stability margin       {:.6} at {:.6} rad/s (min |1+L|)", m.stability_margin, m.stability_margin_rad_s);
-    println!("  Nichols distance       {:.6} at {:.6} rad/s (0 on the ±6 dB/±45° ellipse, < 0 inside)", nichols.distance, nichols.omega_rad_s);
+    println!("  Nichols distance       {:.6} at {:.6} rad/s (0 on the ±6 dB/±45° diamond, < 0 inside)", nichols.distance, nichols.omega_rad_s);
     println!("  gain crossovers        {} rad/s", list(m.gain_crossovers.iter().map(|g| g.omega_rad_s).collect()));
     println!("  phase margins          {} deg", list(m.gain_crossovers.iter().map(|g| g.phase_margin_deg).collect()));
     println!("  phase crossovers       {} rad/s", list(m.phase_crossovers.iter().map(|p| p.omega_rad_s).collect()));

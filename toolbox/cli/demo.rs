@@ -1,10 +1,538 @@
-//! `idtool demo` (being built; see its issue).
+//! `idtool demo`: the whole chain on the built-in eVTOL, as the eVTOL paper does it with RMAC and
+//! CIFER. Trim the variable-pitch NASA quadcopter in hover, fly a frequency sweep in each of the
+//! four axes (θ0, θ1s, θ1c, θ0d) on the nonlinear model with the low-gain stabiliser, identify the
+//! heave LOES and the 8-state hover model with the paper's symmetry constraints
+//! (`models/cases/evtol-hover.toml`), verify both the identified and the perturbation model on
+//! doublets in all four axes, and write `reports/demo/` (logs, JSON, SVG figures, `index.html`
+//! with the Table 2 and Table 3 comparisons).
+
+use crate::common::{input, input_ctx, print_json, progress, read_toml, write_atomic};
+use idtool_ident::case::{run_case, Case, CaseOptions, CaseResult, ParamCase};
+use idtool_ident::verify::{verify, Verification, VerifyModel, VerifySettings};
+use idtool_lti::{Complex64, Frd, Ss};
+use idtool_plot::{BodeTrace, Line, Marks, Panel, TraceKind};
+use idtool_signal::excitation::{LogSweep, PulseShape, Pulses};
+use idtool_signal::TimeSeries;
+use idtool_vehicles::registry::{fly_excitation, Aircraft, LinearModel, Model, Reduction, StabilizerSettings, TrimPoint, TrimRequest};
+use serde_json::{json, Value};
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
 
 /// Arguments of `idtool demo`.
 #[derive(clap::Args)]
-pub struct Args {}
+#[command(after_help = "Example:\n  idtool demo\n  idtool demo --json -o reports/demo")]
+pub struct Args {
+    /// Vehicle model file.
+    #[arg(long, default_value = "models/nasa-quad-vp.toml")]
+    model: PathBuf,
+    /// Identification case (heave LOES and the 8-state hover model); its records name the sweep
+    /// logs this command writes (matched by file name).
+    #[arg(long, default_value = "models/cases/evtol-hover.toml")]
+    case: PathBuf,
+    /// Output folder.
+    #[arg(short, long, default_value = "reports/demo")]
+    out: PathBuf,
+    /// Print the summary as JSON.
+    #[arg(long)]
+    json: bool,
+}
+
+/// One axis of the hover identification: the mixer input, what it excites and its amplitude.
+struct Axis {
+    name: &'static str,
+    input: &'static str,
+    /// Output shown for the doublet verification plot.
+    response: &'static str,
+    /// Lowest sweep frequency (rad/s): below the mode the axis identifies (yaw: N_r ≈ −0.15).
+    omega_min: f64,
+    /// Sweep and doublet amplitude (deg of blade pitch). Roll and pitch are small because the
+    /// stabiliser is soft: at ω_min the attitude excursion is about M_θ1c·δ/ω_att² ≈ 1 rad/deg.
+    amplitude_deg: f64,
+}
+
+const AXES: [Axis; 4] = [
+    Axis { name: "heave", input: "theta0", response: "w", omega_min: 0.3, amplitude_deg: 1.0 },
+    Axis { name: "roll", input: "theta1s", response: "p", omega_min: 0.3, amplitude_deg: 0.1 },
+    Axis { name: "pitch", input: "theta1c", response: "q", omega_min: 0.3, amplitude_deg: 0.1 },
+    Axis { name: "yaw", input: "theta0d", response: "r", omega_min: 0.15, amplitude_deg: 2.0 },
+];
+
+/// The 8 states of the hover model, which the logs carry as channels of the same names.
+const STATES: [&str; 8] = ["u", "v", "w", "p", "q", "r", "phi", "theta"];
+
+/// The paper's Table 2 rows: (name in the case file, paper symbol, state row, column, is a control
+/// derivative, perturbation value in the paper).
+const TABLE2: [(&str, &str, &str, &str, bool, f64); 9] = [
+    ("Xu", "X_u", "u", "u", false, -0.0384),
+    ("Xq", "X_q", "u", "q", false, 0.0543),
+    ("Zw", "Z_w", "w", "w", false, -0.2998),
+    ("Mu", "M_u", "q", "u", false, 0.0631),
+    ("Mq", "M_q", "q", "q", false, -1.4042),
+    ("Nr", "N_r", "r", "r", false, -0.1768),
+    ("Ztheta0", "Z_θ0", "w", "theta0", true, -0.8718),
+    ("Mtheta1c", "M_θ1c", "q", "theta1c", true, -1.049),
+    ("Ntheta0d", "N_θ0d", "r", "theta0d", true, 0.0439),
+];
 
 /// Runs `idtool demo`.
-pub fn run(_args: Args) -> anyhow::Result<()> {
-    anyhow::bail!("idtool demo is not built yet")
+pub fn run(args: Args) -> anyhow::Result<()> {
+    let started = std::time::Instant::now();
+    let text = crate::common::read_text(&args.model)?;
+    let model = Model::from_toml_str(&text).map_err(input_ctx(args.model.display()))?;
+    let aircraft = model.aircraft();
+    let mut case: Case = read_toml(&args.case)?;
+    let trim = aircraft.trim(&TrimRequest::default()).map_err(input_ctx(args.model.display()))?;
+    if !matches!(trim.status, idtool_sim::TrimStatus::Converged) {
+        anyhow::bail!("{}: hover trim did not converge ({:?}, largest residual {:.3e})", args.model.display(), trim.status, trim.max_residual);
+    }
+    let logs_dir = args.out.join("logs");
+    // The perturbation model: M_u for the fit, Table 2, and the second model of Table 3.
+    let linear = aircraft.linearize(&trim, Reduction::EightState).map_err(input_ctx(args.model.display()))?;
+    let perturbation = perturbation_model(&linear)?;
+
+    // Sweeps and doublets on the nonlinear model.
+    let stabilizer = Some(StabilizerSettings::default());
+    let mut sweeps: Vec<(String, TimeSeries)> = Vec::new();
+    let mut doublets: Vec<(String, TimeSeries)> = Vec::new();
+    let bar = progress(8, "flying");
+    let mut sim_seconds = 0.0;
+    let mut sim_wall = 0.0;
+    for axis in &AXES {
+        let amplitude = axis.amplitude_deg.to_radians();
+        let sweep = LogSweep::new(axis.omega_min, 20.0, amplitude);
+        let flight = fly_excitation(aircraft, &trim, axis.input, &sweep, stabilizer, None).map_err(input_ctx(args.model.display()))?;
+        check_finished(&flight.stop, axis.name, "sweep")?;
+        sim_seconds += flight.log.time.last().copied().unwrap_or(0.0);
+        sim_wall += flight.wall_time;
+        sweeps.push((format!("{}_sweep.csv", axis.name), flight.log));
+        bar.inc(1);
+        let doublet = Pulses { trim_after: 10.0, ..Pulses::new(PulseShape::Doublet, amplitude, 1.0) };
+        let flight = fly_excitation(aircraft, &trim, axis.input, &doublet, stabilizer, None).map_err(input_ctx(args.model.display()))?;
+        check_finished(&flight.stop, axis.name, "doublet")?;
+        sim_seconds += flight.log.time.last().copied().unwrap_or(0.0);
+        sim_wall += flight.wall_time;
+        doublets.push((format!("{}_doublet.csv", axis.name), flight.log));
+        bar.inc(1);
+    }
+    bar.finish_and_clear();
+    for (name, log) in sweeps.iter().chain(&doublets) {
+        write_atomic(&logs_dir.join(name), idtool_sim::log::to_csv(log).as_bytes())?;
+    }
+
+    // Identification: the case's records are the sweep logs, matched by file name.
+    let records: Vec<TimeSeries> = case
+        .records
+        .iter()
+        .map(|spec| {
+            let file = Path::new(&spec.file).file_name().map(|f| f.to_string_lossy().to_string()).unwrap_or_default();
+            sweeps.iter().find(|(n, _)| *n == file).map(|(_, s)| s.clone()).ok_or_else(|| {
+                input(format!(
+                    "{}: record '{}' is not one of the logs the demo writes ({})",
+                    args.case.display(),
+                    spec.file,
+                    sweeps.iter().map(|(n, _)| n.as_str()).collect::<Vec<_>>().join(", ")
+                ))
+            })
+        })
+        .collect::<anyhow::Result<_>>()?;
+    // The speed derivatives M_u (L_v = −M_u) and X_u (Y_v = X_u) act below the phugoid, where a
+    // sweep of practical length has little coherence; as in the paper (no CR bound for either in
+    // its Table 2) they come from trim data, not from the MIMO fit.
+    for (name, row) in [("Mu", "q"), ("Xu", "u")] {
+        if let Some(value) = table2_perturbation(&linear, row, "u", false)
+            && let Some(p) = case.parameters.iter_mut().find(|(n, _)| n == name)
+        {
+            p.1 = ParamCase::Value(value);
+        }
+    }
+    let ident = run_case(&case, &records, &CaseOptions { reduce: true }).map_err(input_ctx(args.case.display()))?;
+    let ident_json = serde_json::to_value(&ident)?;
+    write_atomic(&args.out.join("identification.json"), serde_json::to_string_pretty(&ident_json)?.as_bytes())?;
+
+    // Verification on the doublets.
+    let identified = ident
+        .model
+        .as_ref()
+        .map(|m| VerifyModel::from_ss_model(&m.fit.model))
+        .transpose()
+        .map_err(input_ctx(args.case.display()))?
+        .ok_or_else(|| input(format!("{}: the case has no [model] to verify", args.case.display())))?;
+    let mut table3 = Vec::new();
+    for (axis, (_, log)) in AXES.iter().zip(&doublets) {
+        let settings = VerifySettings::default();
+        let id = verify(std::slice::from_ref(&identified), log, &settings).map_err(input_ctx(axis.name))?;
+        let pm = verify(std::slice::from_ref(&perturbation), log, &settings).map_err(input_ctx(axis.name))?;
+        let svg = verification_plot(axis, log, &id, &pm)?;
+        write_atomic(&args.out.join(format!("verify_{}.svg", axis.name)), svg.as_bytes())?;
+        table3.push((axis, id, pm));
+    }
+
+    // Figures of the frequency responses: data with coherence, identified and perturbation models.
+    let mut figures = Vec::new();
+    for r in &ident.responses {
+        let svg = response_plot(r, &ident, &identified, &perturbation)?;
+        let file = format!("bode_{}_{}.svg", r.output, r.input);
+        write_atomic(&args.out.join(&file), svg.as_bytes())?;
+        figures.push((r.pair.clone(), file));
+    }
+
+    let table2 = table2_rows(&ident, &linear);
+    let elapsed = started.elapsed().as_secs_f64();
+    let summary = summary_json(&trim, &ident, &table2, &table3, sim_seconds, sim_wall, elapsed);
+    write_atomic(&args.out.join("summary.json"), serde_json::to_string_pretty(&summary)?.as_bytes())?;
+    let html = index_html(aircraft, &trim, &ident, &table2, &table3, &figures, sim_seconds, sim_wall, elapsed);
+    write_atomic(&args.out.join("index.html"), html.as_bytes())?;
+
+    if args.json {
+        print_json(&summary);
+    } else {
+        print_summary(&ident, &table2, &table3, &args.out, elapsed);
+    }
+    Ok(())
+}
+
+fn check_finished(stop: &idtool_sim::StopReason, axis: &str, what: &str) -> anyhow::Result<()> {
+    match stop {
+        idtool_sim::StopReason::Finished => Ok(()),
+        other => anyhow::bail!("{axis} {what}: the simulation stopped early: {other:?}"),
+    }
+}
+
+/// The 8-state perturbation model with the states as its outputs, ready for VERIFY.
+fn perturbation_model(linear: &LinearModel) -> anyhow::Result<VerifyModel> {
+    let inputs: Vec<&str> = AXES.iter().map(|a| a.input).collect();
+    let ss = linear.ss.select_named(&inputs, &STATES).map_err(|e| anyhow::anyhow!("perturbation model: {e}"))?;
+    let n = ss.ninputs();
+    Ok(VerifyModel { ss, delays_s: vec![0.0; n] })
+}
+
+/// One row of the Table 2 comparison.
+struct Table2Row {
+    symbol: &'static str,
+    control: bool,
+    paper_perturbation: f64,
+    perturbation: Option<f64>,
+    identified: Option<f64>,
+    fixed: bool,
+    cr_percent: Option<f64>,
+    insens_percent: Option<f64>,
+}
+
+/// The perturbation model's derivative of state `row` with respect to state or input `col`.
+fn table2_perturbation(linear: &LinearModel, row: &str, col: &str, control: bool) -> Option<f64> {
+    let ss: &Ss = &linear.ss;
+    let i = Ss::index_of(&ss.states, row)?;
+    if control { Ss::index_of(&ss.inputs, col).map(|j| ss.b[(i, j)]) } else { Ss::index_of(&ss.states, col).map(|j| ss.a[(i, j)]) }
+}
+
+fn table2_rows(ident: &CaseResult, linear: &LinearModel) -> Vec<Table2Row> {
+    TABLE2
+        .iter()
+        .map(|&(name, symbol, row, col, control, paper)| {
+            let perturbation = table2_perturbation(linear, row, col, control);
+            let p = ident.model.as_ref().and_then(|m| m.fit.parameters.iter().find(|p| p.name == name));
+            Table2Row {
+                symbol,
+                control,
+                paper_perturbation: paper,
+                // Control derivatives per degree, as the paper tabulates them.
+                perturbation: perturbation.map(|v| if control { v.to_radians() } else { v }),
+                identified: p.map(|p| if control { p.value.to_radians() } else { p.value }),
+                fixed: p.is_some_and(|p| p.fixed),
+                cr_percent: p.and_then(|p| p.cr_percent),
+                insens_percent: p.and_then(|p| p.insens_percent),
+            }
+        })
+        .collect()
+}
+
+fn frd_of(r: &idtool_ident::case::ResponseResult) -> anyhow::Result<Frd> {
+    let response = r
+        .mag_db
+        .iter()
+        .zip(&r.phase_deg)
+        .map(|(m, p)| Complex64::from_polar(10f64.powf(m / 20.0), p.to_radians()))
+        .collect();
+    let frd = Frd::new(r.freq_rad_s.clone(), response).map_err(|e| anyhow::anyhow!("{}: {e}", r.pair))?;
+    Ok(frd.with_coherence(r.coherence.iter().map(|g| g.clamp(0.0, 1.0)).collect()).map_err(|e| anyhow::anyhow!("{}: {e}", r.pair))?)
+}
+
+fn model_trace(label: &str, m: &VerifyModel, input: &str, output: &str, omega: &[f64], kind: TraceKind) -> Option<BodeTrace> {
+    let i = Ss::index_of(&m.ss.inputs, input)?;
+    let o = Ss::index_of(&m.ss.outputs, output)?;
+    let frd = m.ss.freqresp_channel(i, o, omega).ok()?;
+    let tau = m.delays_s[i];
+    let response = frd.response.iter().zip(omega).map(|(h, w)| h * Complex64::from_polar(1.0, -w * tau)).collect();
+    Some(BodeTrace { label: label.to_string(), omega: omega.to_vec(), response, coherence: None, kind })
+}
+
+fn response_plot(r: &idtool_ident::case::ResponseResult, ident: &CaseResult, identified: &VerifyModel, perturbation: &VerifyModel) -> anyhow::Result<String> {
+    let data = frd_of(r)?;
+    let mut traces = vec![BodeTrace::from_frd("nonlinear simulation (sweep)", &data, TraceKind::Data)];
+    let omega = &data.omega;
+    if let Some(t) = model_trace("identified 8-state model", identified, &r.input, &r.output, omega, TraceKind::Fit) {
+        traces.push(t);
+    }
+    if let Some(t) = model_trace("perturbation model", perturbation, &r.input, &r.output, omega, TraceKind::Model) {
+        traces.push(t);
+    }
+    for l in &ident.loes {
+        for p in l.responses.iter().filter(|p| p.pair == r.pair) {
+            if let Ok(tf) = idtool_lti::Tf::new(p.num.clone(), l.den.clone()).and_then(|t| t.with_delay(p.delay_s)) {
+                let mut t = BodeTrace::from_frd(&format!("LOES ({})", l.name), &tf.freqresp(omega), TraceKind::Fit);
+                t.omega = omega.clone();
+                traces.push(t);
+            }
+        }
+    }
+    let marks = Marks { vlines: r.range_rad_s.map(|[a, b]| vec![(a, "fit range".to_string()), (b, String::new())]).unwrap_or_default(), ..Marks::default() };
+    Ok(idtool_plot::bode_svg(&format!("{} — hover, variable pitch", r.pair), &traces, &marks)?)
+}
+
+fn verification_plot(axis: &Axis, log: &TimeSeries, id: &Verification, pm: &Verification) -> anyhow::Result<String> {
+    let mut panels = Vec::new();
+    if let Ok(u) = log.data(axis.input) {
+        let u0 = u[0];
+        panels.push(Panel {
+            ylabel: format!("{} [deg]", axis.input),
+            lines: vec![Line { label: format!("{} (mixer input)", axis.input), y: u.iter().map(|v| (v - u0).to_degrees()).collect(), dashed: false }],
+        });
+    }
+    for (k, out) in id.outputs.iter().enumerate() {
+        if out.output != axis.response && !(axis.name == "roll" && out.output == "phi") && !(axis.name == "pitch" && out.output == "theta") {
+            continue;
+        }
+        let pk = pm.outputs.iter().position(|o| o.output == out.output);
+        let scale = out.weight;
+        let mut lines = vec![
+            Line { label: "nonlinear simulation".into(), y: id.measured[k].iter().map(|v| v * scale).collect(), dashed: false },
+            Line { label: "identified model".into(), y: id.predicted[k].iter().map(|v| v * scale).collect(), dashed: true },
+        ];
+        if let Some(pk) = pk {
+            lines.push(Line { label: "perturbation model".into(), y: pm.predicted[pk].iter().map(|v| v * scale).collect(), dashed: true });
+        }
+        panels.push(Panel { ylabel: format!("Δ{} [CIFER units]", out.output), lines });
+    }
+    Ok(idtool_plot::time_history_svg(&format!("{} doublet — verification", axis.name), &id.time, &panels)?)
+}
+
+fn summary_json(
+    trim: &TrimPoint,
+    ident: &CaseResult,
+    table2: &[Table2Row],
+    table3: &[(&Axis, Verification, Verification)],
+    sim_seconds: f64,
+    sim_wall: f64,
+    elapsed: f64,
+) -> Value {
+    use crate::common::{num, opt};
+    json!({
+        "trim": trim.values.iter().map(|v| json!({"name": v.name, "value": num(v.value), "unit": v.unit})).collect::<Vec<_>>(),
+        "loes": ident.loes.iter().map(|l| json!({"name": l.name, "num": l.num, "den": l.den, "delay_s": num(l.delay_s), "cost_j": num(l.cost_j)})).collect::<Vec<_>>(),
+        "j_ave": ident.model.as_ref().map(|m| num(m.fit.j_ave)).unwrap_or(Value::Null),
+        "pairs": ident.model.as_ref().map(|m| serde_json::to_value(&m.fit.pairs).unwrap_or(Value::Null)).unwrap_or(Value::Null),
+        "table2": table2.iter().map(|r| json!({
+            "derivative": r.symbol,
+            "per_deg": r.control,
+            "paper_perturbation": r.paper_perturbation,
+            "perturbation": opt(r.perturbation),
+            "identified": opt(r.identified),
+            "fixed": r.fixed,
+            "cr_percent": opt(r.cr_percent),
+            "insens_percent": opt(r.insens_percent),
+        })).collect::<Vec<_>>(),
+        "table3": table3.iter().map(|(a, id, pm)| json!({
+            "axis": a.name,
+            "identified_j_rms": num(id.j_rms), "identified_tic": num(id.tic),
+            "perturbation_j_rms": num(pm.j_rms), "perturbation_tic": num(pm.tic),
+        })).collect::<Vec<_>>(),
+        "warnings": ident.warnings.iter().chain(ident.model.iter().flat_map(|m| m.fit.warnings.iter())).collect::<Vec<_>>(),
+        "simulated_s": num(sim_seconds),
+        "real_time_factor": num(sim_seconds / sim_wall.max(1e-9)),
+        "elapsed_s": num(elapsed),
+    })
+}
+
+fn fmt_opt(x: Option<f64>, digits: usize) -> String {
+    match x {
+        Some(v) if v.is_finite() => format!("{v:.digits$}"),
+        _ => "—".to_string(),
+    }
+}
+
+fn print_summary(ident: &CaseResult, table2: &[Table2Row], table3: &[(&Axis, Verification, Verification)], out: &Path, elapsed: f64) {
+    for l in &ident.loes {
+        println!("LOES {}: num {:?}, den {:?}, delay {:.4} s, J = {:.2}", l.name, l.num, l.den, l.delay_s, l.cost_j);
+    }
+    if let Some(m) = &ident.model {
+        println!("8-state model: J_ave = {:.2} ({:?})", m.fit.j_ave, m.fit.status);
+    }
+    println!("{:<8} {:>12} {:>12} {:>12} {:>8} {:>8}", "deriv.", "paper pert.", "idtool pert.", "identified", "CR %", "insens %");
+    for r in table2 {
+        println!(
+            "{:<8} {:>12.4} {:>12} {:>12} {:>8} {:>8}",
+            r.symbol,
+            r.paper_perturbation,
+            fmt_opt(r.perturbation, 4),
+            if r.fixed { format!("{} (fixed)", fmt_opt(r.identified, 4)) } else { fmt_opt(r.identified, 4) },
+            fmt_opt(r.cr_percent, 2),
+            fmt_opt(r.insens_percent, 2)
+        );
+    }
+    println!("{:<6} {:>10} {:>8} {:>10} {:>8}", "axis", "ID J_RMS", "ID TIC", "pert J_RMS", "pert TIC");
+    for (a, id, pm) in table3 {
+        println!("{:<6} {:>10.4} {:>8.4} {:>10.4} {:>8.4}", a.name, id.j_rms, id.tic, pm.j_rms, pm.tic);
+    }
+    println!("report: {} ({elapsed:.1} s)", out.join("index.html").display());
+}
+
+fn esc(s: &str) -> String {
+    s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;")
+}
+
+/// A cell that is green inside a guideline and amber outside it.
+fn guideline_cell(x: Option<f64>, limit: f64, digits: usize) -> String {
+    match x {
+        Some(v) if v.is_finite() => {
+            let class = if v <= limit { "ok" } else { "warn" };
+            format!("<td class=\"{class}\">{v:.digits$}</td>")
+        }
+        _ => "<td>—</td>".to_string(),
+    }
+}
+
+#[allow(clippy::too_many_arguments)]
+fn index_html(
+    aircraft: &dyn Aircraft,
+    trim: &TrimPoint,
+    ident: &CaseResult,
+    table2: &[Table2Row],
+    table3: &[(&Axis, Verification, Verification)],
+    figures: &[(String, String)],
+    sim_seconds: f64,
+    sim_wall: f64,
+    elapsed: f64,
+) -> String {
+    let mut h = String::new();
+    let _ = write!(
+        h,
+        r#"<!doctype html>
+<html lang="en"><head><meta charset="utf-8"><title>idtool demo — {name}</title>
+<style>
+body {{ font-family: "DejaVu Sans", Helvetica, Arial, sans-serif; max-width: 1100px; margin: 2em auto; color: #222; line-height: 1.45; }}
+h1 {{ font-size: 1.6em; margin-bottom: 0.2em; }} h2 {{ border-bottom: 1px solid #ccc; padding-bottom: 0.2em; margin-top: 2em; }}
+table {{ border-collapse: collapse; margin: 0.8em 0; font-size: 0.92em; }}
+th, td {{ border: 1px solid #ccc; padding: 0.25em 0.6em; text-align: right; }} th {{ background: #f2f2f2; }}
+td:first-child, th:first-child {{ text-align: left; }}
+td.ok {{ background: #e6f4e6; }} td.warn {{ background: #fdf0d5; }}
+.fig {{ margin: 1em 0; }} .fig img {{ max-width: 100%; border: 1px solid #eee; }}
+.note {{ color: #555; font-size: 0.9em; }} code {{ background: #f5f5f5; padding: 0 0.2em; }}
+</style></head><body>
+<h1>Hover identification of the {name}</h1>
+<p class="note">Generated by <code>idtool demo</code>: four frequency sweeps and four doublets flown on idtool's nonlinear
+simulation ({sim:.0} s simulated in {wall:.2} s, {rtf:.0}× real time), identified CIFER-style and verified in the time domain;
+{elapsed:.1} s in all. Files beside this page: <code>identification.json</code>, <code>summary.json</code>, the sweep and doublet
+logs in <code>logs/</code> (re-run the identification alone with <code>idtool identify models/cases/evtol-hover.toml</code>).</p>
+"#,
+        name = esc(aircraft.name()),
+        sim = sim_seconds,
+        wall = sim_wall,
+        rtf = sim_seconds / sim_wall.max(1e-9),
+    );
+
+    h.push_str("<h2>Hover trim</h2><table><tr><th>quantity</th><th>value</th><th>unit</th><th>description</th></tr>");
+    for v in &trim.values {
+        let _ = write!(h, "<tr><td>{}</td><td>{:.4}</td><td>{}</td><td>{}</td></tr>", esc(&v.name), v.value, esc(&v.unit), esc(&v.description));
+    }
+    h.push_str("</table>");
+
+    h.push_str("<h2>Low-order equivalent systems</h2><table><tr><th>fit</th><th>numerator</th><th>denominator</th><th>delay [s]</th><th>J</th></tr>");
+    for l in &ident.loes {
+        let _ = write!(
+            h,
+            "<tr><td>{}</td><td>{}</td><td>{}</td><td>{:.4}</td>{}</tr>",
+            esc(&l.name),
+            poly(&l.num),
+            poly(&l.den),
+            l.delay_s,
+            guideline_cell(Some(l.cost_j), 100.0, 2)
+        );
+    }
+    h.push_str("</table><p class=\"note\">Paper (Eq. 9): w/θ0 = −0.914/(s + 0.3292) (ft/s per deg), J = 14.28. J ≤ 100 is CIFER's guideline for a good fit; J ≤ 50 is indistinguishable.</p>");
+
+    if let Some(m) = &ident.model {
+        let _ = write!(h, "<h2>8-state hover model (Table 2)</h2><p>J<sub>ave</sub> = <b>{:.2}</b> ({:?}, {} iterations). Costs per pair:</p><table><tr><th>pair</th><th>J</th></tr>", m.fit.j_ave, m.fit.status, m.fit.iterations);
+        for p in &m.fit.pairs {
+            let v = serde_json::to_value(p).unwrap_or(Value::Null);
+            let pair = v.get("pair").and_then(Value::as_str).unwrap_or("").to_string();
+            let j = v.get("cost_j").or_else(|| v.get("j")).and_then(Value::as_f64);
+            let _ = write!(h, "<tr><td>{}</td>{}</tr>", esc(&pair), guideline_cell(j, 100.0, 2));
+        }
+        h.push_str("</table>");
+    }
+    h.push_str("<table><tr><th>derivative</th><th>paper perturbation</th><th>idtool perturbation</th><th>identified</th><th>CR %</th><th>insensitivity %</th></tr>");
+    for r in table2 {
+        let unit = if r.control { " /deg" } else { "" };
+        let identified = if r.fixed { format!("{} (fixed)", fmt_opt(r.identified, 4)) } else { fmt_opt(r.identified, 4) };
+        let _ = write!(
+            h,
+            "<tr><td>{}{}</td><td>{:.4}</td><td>{}</td><td>{}</td>{}{}</tr>",
+            r.symbol,
+            unit,
+            r.paper_perturbation,
+            fmt_opt(r.perturbation, 4),
+            identified,
+            if r.fixed { "<td>—</td>".to_string() } else { guideline_cell(r.cr_percent, 20.0, 2) },
+            if r.fixed { "<td>—</td>".to_string() } else { guideline_cell(r.insens_percent, 10.0, 2) },
+        );
+    }
+    h.push_str("</table><p class=\"note\">Symmetry constraints as in the paper: Y<sub>v</sub> = X<sub>u</sub>, Y<sub>p</sub> = −X<sub>q</sub>, L<sub>v</sub> = −M<sub>u</sub>, L<sub>p</sub> = M<sub>q</sub>, L<sub>θ1s</sub> = M<sub>θ1c</sub>. The paper's values are in its units (ft, s, deg); idtool's are SI with control derivatives per degree. CIFER guidelines: CR ≤ 20 %, insensitivity ≤ 10 %.</p>");
+
+    h.push_str("<h2>Time-domain verification (Table 3)</h2><table><tr><th>axis</th><th>identified J<sub>RMS</sub></th><th>identified TIC</th><th>perturbation J<sub>RMS</sub></th><th>perturbation TIC</th></tr>");
+    for (a, id, pm) in table3 {
+        let _ = write!(
+            h,
+            "<tr><td>{}</td>{}{}{}{}</tr>",
+            a.name,
+            guideline_cell(Some(id.j_rms), 2.0, 4),
+            guideline_cell(Some(id.tic), 0.25, 4),
+            guideline_cell(Some(pm.j_rms), 2.0, 4),
+            guideline_cell(Some(pm.tic), 0.25, 4)
+        );
+    }
+    h.push_str("</table><p class=\"note\">Doublets of 1 s per half in each axis, with the stabiliser engaged; outputs weighted to CIFER's units (deg, deg/s, ft/s); output biases and input reference shifts fitted. Guidelines: J<sub>RMS</sub> &lt; 2, TIC &lt; 0.25.</p>");
+    for a in &AXES {
+        let _ = write!(h, "<div class=\"fig\"><img src=\"verify_{}.svg\" alt=\"{} doublet verification\"></div>", a.name, a.name);
+    }
+
+    h.push_str("<h2>Frequency responses</h2><p class=\"note\">Composite multi-window responses conditioned on all four mixer inputs, with coherence; the identified model, the perturbation model and the LOES drawn over the data.</p>");
+    for (pair, file) in figures {
+        let _ = write!(h, "<div class=\"fig\"><img src=\"{}\" alt=\"{}\"></div>", esc(file), esc(pair));
+    }
+    let warnings: Vec<&String> = ident.warnings.iter().chain(ident.model.iter().flat_map(|m| m.fit.warnings.iter())).collect();
+    if !warnings.is_empty() {
+        h.push_str("<h2>Warnings</h2><ul>");
+        for w in warnings {
+            let _ = write!(h, "<li>{}</li>", esc(w));
+        }
+        h.push_str("</ul>");
+    }
+    h.push_str("</body></html>\n");
+    h
+}
+
+/// A polynomial in s, descending powers, as text.
+fn poly(c: &[f64]) -> String {
+    let n = c.len();
+    let terms: Vec<String> = c
+        .iter()
+        .enumerate()
+        .filter(|(_, v)| **v != 0.0)
+        .map(|(i, v)| match n - 1 - i {
+            0 => format!("{v:.4}"),
+            1 => format!("{v:.4} s"),
+            p => format!("{v:.4} s^{p}"),
+        })
+        .collect();
+    if terms.is_empty() { "0".into() } else { terms.join(" + ").replace("+ -", "− ") }
 }

@@ -7,14 +7,14 @@
 use crate::common::{input, num, print_json, read_toml, write_atomic};
 use idtool_plot::{XyLine, map_svg, xy_svg};
 use idtool_vehicles::energetics::{
-    EnergeticsError, Energetics, MaxRange, Mode, Model, OperatingPoint, PowerMap, Settings, Status, Terrain,
+    EnergeticsError, Energetics, MaxRange, Mode, Model, OperatingPoint, PowerMap, Settings, Status,
 };
 use serde_json::json;
 use std::path::{Path, PathBuf};
 
 /// Arguments of `idtool energetics`.
 #[derive(clap::Args)]
-#[command(after_help = "Example:\n  idtool energetics --model models/rfv-energetics.toml --velocity 0:20:2 --alpha 0:90:10 --json -o reports/energetics\n\n\
+#[command(after_help = "Example:\n  idtool energetics --model models/rfv-energetics.toml --velocity 0:20:2 -o reports/energetics\n\n\
 Writes to DIR (only with -o): power_map.csv and range_map.csv (rows V in m/s, columns α in deg; blank = \
 impossible point), operating_points.csv (every cell, long form), optimum.csv (per V: α_crit, α*, roll or \
 fly, powers, ranges, COT of both vehicles), power_map.svg and range_map.svg (with the minimum-power contour \
@@ -62,14 +62,15 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let mut e = Energetics::new(&model, Settings::default()).map_err(|err| input(format!("{}: {err}", args.model.display())))?;
     let mut terrain = e.terrain();
     if let Some(deg) = args.slope {
+        if !(deg.is_finite() && (0.0..90.0).contains(&deg)) {
+            return Err(input(format!("--slope {deg}: expected an uphill incline in [0, 90)° (the balances are for climbing)")));
+        }
         terrain.slope = deg.to_radians();
     }
     if let Some(b) = args.beta {
         terrain.beta = b;
     }
-    e = e.with_terrain(terrain).map_err(|err| {
-        input(format!("--slope/--beta: {err}").replace("terrain.slope_rad", "slope").replace("terrain.beta", "beta"))
-    })?;
+    e = e.with_terrain(terrain).map_err(|err| input(format!("--beta: {err}")))?;
 
     let map = e.map(&velocity, &alpha);
     let feasible = map.cells.iter().filter(|c| c.is_ok()).count();
@@ -127,6 +128,11 @@ fn parse_grid(text: &str, flag: &str) -> anyhow::Result<Vec<f64>> {
         return Err(bad("no values"));
     }
     Ok(values)
+}
+
+/// Degrees for display, rounded to 1e-9° so that 30° written as 30 reads back as 30.
+fn deg(rad: f64) -> f64 {
+    (rad.to_degrees() * 1e9).round() / 1e9
 }
 
 fn point_json(p: &OperatingPoint) -> serde_json::Value {
@@ -240,7 +246,7 @@ fn matrix_csv(map: &PowerMap, quantity: &str, unit: &str, value: impl Fn(&Operat
     let mut s = format!("# units: v=m/s, alpha=deg, {quantity}={unit}; rows are speeds, columns angles of attack; blank = impossible\n");
     s.push_str("v_m_s");
     for a in &map.alpha {
-        s.push_str(&format!(",{}", a.to_degrees()));
+        s.push_str(&format!(",{}", deg(*a)));
     }
     s.push('\n');
     for (i, v) in map.velocity.iter().enumerate() {
@@ -265,7 +271,7 @@ fn long_csv(map: &PowerMap) -> String {
             match map.cell(i, j) {
                 Ok(p) => s.push_str(&format!(
                     "{v},{},{},{},{},{},{},{},{},{},{},{},{},{},{},\n",
-                    a.to_degrees(),
+                    deg(*a),
                     if p.mode == Mode::Rolling { "rolling" } else { "flying" },
                     p.omega_rad_s,
                     p.thrust_n,
@@ -280,7 +286,7 @@ fn long_csv(map: &PowerMap) -> String {
                     p.cot,
                     status_name(p.status)
                 )),
-                Err(err) => s.push_str(&format!("{v},{},,,,,,,,,,,,,,\"{}\"\n", a.to_degrees(), err.to_string().replace('"', "'"))),
+                Err(err) => s.push_str(&format!("{v},{},,,,,,,,,,,,,,\"{}\"\n", deg(*a), err.to_string().replace('"', "'"))),
             }
         }
     }
@@ -346,7 +352,7 @@ fn write_outputs(dir: &Path, map: &PowerMap, max_range: Option<&MaxRange>, e: &E
             .map(|i| (0..map.alpha.len()).map(|j| map.cell(i, j).as_ref().map(value).unwrap_or(f64::NAN)).collect())
             .collect()
     };
-    let alpha_deg: Vec<f64> = map.alpha.iter().map(|a| a.to_degrees()).collect();
+    let alpha_deg: Vec<f64> = map.alpha.iter().map(|a| deg(*a)).collect();
     let t = e.terrain();
     let caption = format!("β = {:.3}, θ = {:.1}°", t.beta, t.slope.to_degrees());
     let plot_err = |err: idtool_plot::PlotError| anyhow::anyhow!("plot: {err}");

@@ -1,10 +1,131 @@
-//! `idtool verify` (being built; see its issue).
+//! `idtool verify`: time-domain verification (CIFER's VERIFY) of a model that `idtool identify`
+//! wrote (its `identify.json`, state-space model or LOES) against logged manoeuvres it was not
+//! fitted to — doublets, steps. Numerics in `idtool_ident::verify`; this module loads the files,
+//! prints the metrics and draws measured against predicted.
+
+use crate::common::{input, input_ctx, print_json, read_text, write_atomic};
+use crate::identify::load_log;
+use idtool_ident::case::IdentifiedModels;
+use idtool_ident::verify::{verify, Verification, VerifyModel, VerifySettings};
+use idtool_plot::{time_history_svg, Line, Panel};
+use std::path::{Path, PathBuf};
 
 /// Arguments of `idtool verify`.
 #[derive(clap::Args)]
-pub struct Args {}
+#[command(after_help = "Example:\n  idtool identify models/cases/x8yaw.toml -o /tmp/x8\n  idtool verify --model /tmp/x8/identify.json --columns t,yaw_out,gz ../shared/data/external/x8yaw.csv")]
+pub struct Args {
+    /// The identification result (identify.json from `idtool identify -o DIR`).
+    #[arg(long)]
+    pub model: PathBuf,
+    /// Logs of the verification manoeuvres (each verified on its own).
+    #[arg(required = true)]
+    pub logs: Vec<PathBuf>,
+    /// Column names of headerless CSV logs (time first), comma separated.
+    #[arg(long, value_delimiter = ',')]
+    pub columns: Option<Vec<String>>,
+    /// Weight per output converting its unit to deg, deg/s, ft/s (NAME=FACTOR, repeatable);
+    /// default from the channel unit (rad → 57.3, m → 3.28, else 1).
+    #[arg(long = "weight", value_name = "NAME=FACTOR")]
+    pub weights: Vec<String>,
+    /// Do not fit output biases.
+    #[arg(long)]
+    pub no_bias: bool,
+    /// Do not fit input reference shifts.
+    #[arg(long)]
+    pub no_shift: bool,
+    /// Print one JSON object on stdout.
+    #[arg(long)]
+    pub json: bool,
+    /// Write verify.json and one SVG per log (measured vs predicted) into this folder.
+    #[arg(short = 'o', long = "out")]
+    pub out: Option<PathBuf>,
+}
+
+/// Reads the models of an identify JSON file.
+pub fn load_models(path: &Path) -> anyhow::Result<Vec<VerifyModel>> {
+    let text = read_text(path)?;
+    let models: IdentifiedModels = serde_json::from_str(&text).map_err(input_ctx(path.display()))?;
+    models.verify_models().map_err(input_ctx(path.display()))
+}
+
+/// Verifies `models` on one log file.
+pub fn verify_log(models: &[VerifyModel], log: &Path, columns: Option<&[String]>, settings: &VerifySettings) -> anyhow::Result<Verification> {
+    let mut channels: Vec<&str> = Vec::new();
+    for m in models {
+        for c in m.ss.inputs.iter().chain(&m.ss.outputs) {
+            if !channels.contains(&c.as_str()) {
+                channels.push(c);
+            }
+        }
+    }
+    let series = load_log(log, columns, &channels)?;
+    verify(models, &series, settings).map_err(input_ctx(log.display()))
+}
+
+/// The measured-against-predicted figure of a verification.
+pub fn figure(title: &str, v: &Verification) -> anyhow::Result<String> {
+    let panels: Vec<Panel> = v
+        .outputs
+        .iter()
+        .enumerate()
+        .map(|(i, o)| Panel {
+            ylabel: o.output.clone(),
+            lines: vec![
+                Line { label: "measured".into(), y: v.measured[i].clone(), dashed: false },
+                Line { label: format!("predicted (TIC {:.3})", o.tic), y: v.predicted[i].clone(), dashed: true },
+            ],
+        })
+        .collect();
+    Ok(time_history_svg(title, &v.time, &panels)?)
+}
 
 /// Runs `idtool verify`.
-pub fn run(_args: Args) -> anyhow::Result<()> {
-    anyhow::bail!("idtool verify is not built yet")
+pub fn run(args: Args) -> anyhow::Result<()> {
+    let models = load_models(&args.model)?;
+    let mut weights = Vec::new();
+    for w in &args.weights {
+        let (n, f) = w.split_once('=').ok_or_else(|| input(format!("--weight {w}: expected NAME=FACTOR")))?;
+        let f: f64 = f.parse().map_err(|_| input(format!("--weight {w}: '{f}' is not a number")))?;
+        weights.push((n.to_string(), f));
+    }
+    let settings = VerifySettings { fit_biases: !args.no_bias, fit_shifts: !args.no_shift, weights };
+    let mut results = Vec::new();
+    for log in &args.logs {
+        let v = verify_log(&models, log, args.columns.as_deref(), &settings)?;
+        results.push((log.clone(), v));
+    }
+    if let Some(dir) = &args.out {
+        for (i, (log, v)) in results.iter().enumerate() {
+            let svg = figure(&format!("VERIFY {}: J_RMS {:.3}, TIC {:.3}", log.display(), v.j_rms, v.tic), v)?;
+            write_atomic(&dir.join(format!("verify_{i}.svg")), svg.as_bytes())?;
+        }
+        let json = serde_json::json!({ "logs": results.iter().map(|(l, v)| serde_json::json!({ "log": l.display().to_string(), "verification": v })).collect::<Vec<_>>() });
+        write_atomic(&dir.join("verify.json"), serde_json::to_string_pretty(&json)?.as_bytes())?;
+    }
+    if args.json {
+        let logs: Vec<serde_json::Value> = results
+            .iter()
+            .map(|(l, v)| {
+                serde_json::json!({
+                    "log": l.display().to_string(),
+                    "j_rms": v.j_rms,
+                    "tic": v.tic,
+                    "outputs": v.outputs,
+                    "shifts": v.shifts,
+                })
+            })
+            .collect();
+        print_json(&serde_json::json!({ "logs": logs }));
+    } else {
+        for (l, v) in &results {
+            println!("{}: J_RMS = {:.4}, TIC = {:.4}", l.display(), v.j_rms, v.tic);
+            for o in &v.outputs {
+                println!("  {:<16} J_RMS {:>8.4}  TIC {:>7.4}  bias {:>10.4}  (weight {:.4})", o.output, o.j_rms, o.tic, o.bias, o.weight);
+            }
+            for s in &v.shifts {
+                println!("  shift {:<10} {:>10.5}", s.input, s.shift);
+            }
+        }
+    }
+    Ok(())
 }

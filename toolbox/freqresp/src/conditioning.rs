@@ -10,10 +10,15 @@
 //!   `G_ab·R = G_ab − G_aR G_RR⁻¹ G_Rb`, again by LU. `H_i = G_iy·R / G_ii·R` (equal to the solve
 //!   above), partial coherence `γ²_iy·R = |G_iy·R|² / (G_ii·R G_yy·R)`.
 //! - Multiple coherence `γ²_y:x = G_xyᴴ H / G_yy = 1 − G_nn / G_yy`.
-//! - Random error of |H_i|, normalised (B&P eq. 9.90 form):
-//!   `ε_r = sqrt( (1 − γ²_y:x) / (γ²_iy·R · 2 (n_eff − n_u + 1)) )`. B&P write `n_d − n_u`; the
-//!   `+1` makes it reduce exactly to the SISO form `sqrt(1 − γ²)/(|γ| sqrt(2 n_eff))` at n_u = 1,
-//!   a difference of one average that matters only for very short records.
+//! - Random error of |H_i|, normalised: the SISO form on the conditioned spectra,
+//!   `ε_r = sqrt( (1 − γ²_iy·R) / (γ²_iy·R · 2 (n_eff − n_u + 1)) )`, with n_u − 1 degrees of
+//!   freedom spent on the other inputs (B&P §9.3 count `n_d − n_u`; the `+1` makes it reduce
+//!   exactly to the SISO form at n_u = 1), and the coherence corrected for its estimation bias
+//!   first (see [`random_error`]). This is the regression variance `G_nn / (n |H_i|² G_ii·R)`.
+//!   Writing `1 − γ²_y:x` in the numerator instead (as B&P's eq. 9.90 is often quoted) gives
+//!   `G_nn / G_yy` in place of `G_nn / G_yy·R`, which understates the error of a weak input's
+//!   path whenever another input explains most of the output: measured here, 1.1 % claimed
+//!   against 8 % actual for the weaker path of the two-input test.
 //!
 //! Singular input spectral matrices (an input with no power, or inputs fully correlated at that
 //! frequency) give `None`: a numerical outcome the caller reports, not an error.
@@ -96,12 +101,26 @@ impl PairPoint {
     }
 }
 
-/// SISO normalised random error `sqrt(1 − γ²)/(|γ| sqrt(2 n))` (Bendat & Piersol eq. 9.73).
+/// Normalised random error of |H|, `sqrt(1 − γ²_M)/(|γ| sqrt(2 n))` (Bendat & Piersol eq. 9.73),
+/// `n` the equivalent number of averages (degrees of freedom); the estimator passes the same
+/// (partial) coherence for γ² and γ²_M.
+///
+/// The coherences entering it are first corrected for their estimation bias,
+/// `γ²_c = (n γ̂² − 1)/(n − 1)`: with n averages of pure noise `E[γ̂²] = 1/n`, so a long window with
+/// few averages shows γ̂² ≈ 0.3–0.4 where there is no coherence at all. Uncorrected, such a window
+/// would claim a small error and dominate the composite at exactly the frequencies where the data
+/// say least (measured: a 24 s window with 2.4 averages showed γ̂² = 0.26 at a true 0.03). The
+/// reported coherence stays the plain estimate, as CIFER plots it.
 pub(crate) fn random_error(coherence: f64, multiple_coherence: f64, n: f64) -> f64 {
-    if coherence <= 0.0 || n <= 0.0 {
+    if n <= 1.0 {
         return f64::INFINITY;
     }
-    ((1.0 - multiple_coherence).max(0.0) / (coherence * 2.0 * n)).sqrt()
+    let debias = |g2: f64| ((n * g2 - 1.0) / (n - 1.0)).clamp(0.0, 1.0);
+    let (g2, gm) = (debias(coherence), debias(multiple_coherence));
+    if g2 <= 0.0 {
+        return f64::INFINITY;
+    }
+    ((1.0 - gm) / (g2 * 2.0 * n)).sqrt()
 }
 
 /// Unconditioned SISO pair `(input a, output b)` from the full spectral matrix `s` (nc × nc).
@@ -138,7 +157,9 @@ pub(crate) fn miso(s: &[Complex64], nc: usize, nu: usize, y: usize, n_eff: f64) 
     let pairs = (0..nu)
         .map(|i| {
             let raw = (s[i * nc + i].re, gyy, s[i * nc + y]);
-            let Some((gm, _, _)) = multiple else { return PairPoint::singular(raw.0, raw.1, raw.2) };
+            if multiple.is_none() {
+                return PairPoint::singular(raw.0, raw.1, raw.2);
+            }
             // Conditioned spectra on R = the other inputs: solve G_RR [Z_i Z_y] = [G_Ri G_Ry].
             let r: Vec<usize> = (0..nu).filter(|&j| j != i).collect();
             let nr = r.len();
@@ -158,7 +179,7 @@ pub(crate) fn miso(s: &[Complex64], nc: usize, nu: usize, y: usize, n_eff: f64) 
                 return PairPoint::singular(raw.0, raw.1, raw.2);
             }
             let coherence = (giy.norm_sqr() / (gii * gyyr)).clamp(0.0, 1.0);
-            PairPoint { gxx: gii, gyy: gyyr, gxy: giy, h: h[i], coherence, random_error: random_error(coherence, gm, dof) }
+            PairPoint { gxx: gii, gyy: gyyr, gxy: giy, h: h[i], coherence, random_error: random_error(coherence, coherence, dof) }
         })
         .collect();
     (pairs, multiple)

@@ -16,10 +16,12 @@
 //!    bins; one-sided densities per rad/s, `G = dt/(π Σw²) · mean(conj(X) Y)`; Welch's equivalent
 //!    number of averages `n_eff` for the overlap.
 //! 4. **Responses.** Per window and frequency: `H = G_xy/G_xx` (H1), `γ² = |G_xy|²/(G_xx G_yy)`,
-//!    random error `ε_r = sqrt(1 − γ²)/(|γ| sqrt(2 n_eff))` (Bendat & Piersol eq. 9.73).
+//!    random error `ε_r = sqrt(1 − γ²)/(|γ| sqrt(2 n_eff))` (Bendat & Piersol eq. 9.73), with γ²
+//!    corrected for its few-averages bias, `(n γ̂² − 1)/(n − 1)`, inside that formula only.
 //!    With several inputs (MISOSA) the input spectral matrix is solved by complex LU,
 //!    `G_xx H = G_xy`, giving responses free of the other inputs' correlated contributions,
-//!    partial and multiple coherences and the conditioned random error.
+//!    partial and multiple coherences and the conditioned random error (the SISO formula on the
+//!    conditioned spectra, with n_u − 1 degrees of freedom fewer).
 //! 5. **Composite.** Per pair and frequency, the window spectra are combined with weights
 //!    `ε_r⁻⁴` (weighted least squares; details and the measurements behind the choice in
 //!    `composite`), so low frequencies come from long windows and high ones from short windows.

@@ -424,6 +424,28 @@ pub fn param_defs(params: &[(String, ParamCase)]) -> Result<Vec<ParamDef>, Ident
         .collect()
 }
 
+/// The parameters sorted by where they first appear in the model (F, G, M, H0, H1, delays, row by
+/// row), so reports list them in the order the structure is read (TOML tables come back sorted
+/// by name); parameters the model never uses go last.
+fn in_model_order(m: &ModelCase, mut defs: Vec<ParamDef>) -> Vec<ParamDef> {
+    let mut words: Vec<String> = Vec::new();
+    let mats = [Some(&m.f), Some(&m.g), m.m.as_ref(), m.h0.as_ref(), m.h1.as_ref()];
+    let delays = m.delays.as_ref().map(|d| vec![d.clone()]);
+    for mat in mats.into_iter().flatten().chain(delays.as_ref()) {
+        for e in mat.iter().flatten() {
+            if let Entry::Expr(text) = e {
+                for w in text.split(|c: char| !(c.is_ascii_alphanumeric() || c == '_' || c == '.')) {
+                    if !w.is_empty() && !words.iter().any(|x| x == w) {
+                        words.push(w.to_string());
+                    }
+                }
+            }
+        }
+    }
+    defs.sort_by_key(|d| words.iter().position(|w| *w == d.name).unwrap_or(usize::MAX));
+    defs
+}
+
 /// Runs `case` on its records (`records[i]` is the loaded file of `case.records[i]`, before the
 /// segment is cut).
 pub fn run_case(case: &Case, records: &[TimeSeries], options: &CaseOptions) -> Result<CaseResult, IdentError> {
@@ -609,7 +631,7 @@ pub fn run_case(case: &Case, records: &[TimeSeries], options: &CaseOptions) -> R
                 h1: m.h1.clone(),
                 delays: m.delays.clone(),
             };
-            let structure = Structure::new(&spec, param_defs(&case.parameters)?)?;
+            let structure = Structure::new(&spec, in_model_order(m, param_defs(&case.parameters)?))?;
             let chosen: Vec<String> = match &m.responses {
                 Some(list) => list.clone(),
                 None => responses
@@ -633,6 +655,29 @@ pub fn run_case(case: &Case, records: &[TimeSeries], options: &CaseOptions) -> R
         }
     };
     Ok(CaseResult { name: case.name.clone(), windows_s, responses, loes: loes_out, model, warnings })
+}
+
+impl CaseResult {
+    /// The identified models ready for VERIFY: the state-space model when there is one, else every
+    /// LOES pair (the first LOES that predicts an output wins).
+    pub fn verify_models(&self) -> Result<Vec<crate::verify::VerifyModel>, IdentError> {
+        let models = IdentifiedModels {
+            loes: self
+                .loes
+                .iter()
+                .map(|l| IdentifiedLoes {
+                    den: l.den.clone(),
+                    responses: l
+                        .responses
+                        .iter()
+                        .map(|p| IdentifiedLoesPair { input: p.input.clone(), output: p.output.clone(), num: p.num.clone(), delay_s: p.delay_s })
+                        .collect(),
+                })
+                .collect(),
+            model: self.model.as_ref().map(|m| IdentifiedSs { model: m.fit.model.clone() }),
+        };
+        models.verify_models()
+    }
 }
 
 /// The models an identify JSON file carries, read leniently (unknown fields ignored) for VERIFY.
@@ -695,5 +740,41 @@ impl IdentifiedModels {
             return Err(IdentError::Invalid("the model file holds neither a state-space model nor a LOES".into()));
         }
         Ok(out)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn coherent_band_is_the_widest_run_above_threshold() {
+        let w = idtool_signal::log_grid(0.1, 100.0, 10);
+        let g = [0.9, 0.9, 0.3, 0.9, 0.9, 0.9, 0.9, 0.2, 0.95, 0.95];
+        assert_eq!(coherent_band(&w, &g, 0.6), Some([w[3], w[6]]));
+        assert_eq!(coherent_band(&w, &[0.1; 10], 0.6), None);
+    }
+
+    /// The format documented in models/cases/README.md parses, and every case file there too.
+    #[test]
+    fn documented_format_and_shipped_cases_parse() {
+        let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../../models/cases");
+        let readme = std::fs::read_to_string(format!("{dir}/README.md")).unwrap();
+        let block = readme.split("```toml\n").nth(1).unwrap().split("```").next().unwrap();
+        let case: Case = toml::from_str(block).unwrap();
+        assert_eq!(case.responses[0].pair(), "gz/yaw_out");
+        assert_eq!(case.loes[0].delay, Some(DelayCase::Word("free".into())));
+        let defs = in_model_order(case.model.as_ref().unwrap(), param_defs(&case.parameters).unwrap());
+        assert_eq!(defs.iter().map(|d| d.name.as_str()).collect::<Vec<_>>(), ["Nr", "Nped", "w_lag", "g"]);
+        assert!(defs[3].fixed);
+        for entry in std::fs::read_dir(dir).unwrap() {
+            let p = entry.unwrap().path();
+            if p.extension().is_some_and(|e| e == "toml") {
+                let text = std::fs::read_to_string(&p).unwrap();
+                toml::from_str::<Case>(&text).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
+            }
+        }
+        // A typo is an error, not a default.
+        assert!(toml::from_str::<Case>(&block.replace("omega_max", "omega_mx")).is_err());
     }
 }

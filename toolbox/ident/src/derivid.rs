@@ -636,3 +636,134 @@ pub fn reduce(structure: &Structure, data: &[SsData], settings: &SsSettings, fir
     }
     Ok((steps, fit))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::cost::N_OMEGA;
+
+    fn e(s: &str) -> Entry {
+        Entry::Expr(s.into())
+    }
+    fn n(v: f64) -> Entry {
+        Entry::Num(v)
+    }
+    fn p(name: &str, start: f64) -> ParamDef {
+        ParamDef { name: name.into(), start, fixed: false, min: None, max: None }
+    }
+
+    /// Short-period-like structure with M, H1 and a delay, so every derivative path is exercised.
+    fn structure() -> Structure {
+        let spec = StructureSpec {
+            states: vec!["w".into(), "q".into()],
+            inputs: vec!["de".into()],
+            outputs: vec!["q".into(), "az".into()],
+            m: Some(vec![vec![n(1.0), n(0.0)], vec![e("-Mwd"), n(1.0)]]),
+            f: vec![vec![e("Zw"), e("U0")], vec![e("Mw"), e("2*Mq/2")]],
+            g: vec![vec![e("Zd")], vec![e("Md")]],
+            h0: Some(vec![vec![n(0.0), n(1.0)], vec![n(0.0), n(0.0)]]),
+            h1: Some(vec![vec![n(0.0), n(0.0)], vec![n(1.0), e("-U0")]]),
+            delays: Some(vec![e("tau")]),
+        };
+        let mut u0 = p("U0", 20.0);
+        u0.fixed = true;
+        Structure::new(&spec, vec![p("Zw", -1.2), u0, p("Mw", -0.3), p("Mq", -2.0), p("Zd", -5.0), p("Md", -9.0), p("Mwd", 0.01), p("tau", 0.03)]).unwrap()
+    }
+
+    fn exact_data(s: &Structure, truth: &[f64]) -> Vec<SsData> {
+        let mats = s.matrices(truth);
+        [(0usize, "q/de"), (1, "az/de")]
+            .iter()
+            .map(|&(o, name)| {
+                let omega = idtool_signal::log_grid(0.5, 20.0, N_OMEGA);
+                let resp: Vec<Complex64> = omega.iter().map(|w| transfer(&mats, o, 0, *w)).collect();
+                SsData { pair: name.into(), input: 0, output: o, points: FitPoints::from_values(omega, &resp, vec![0.9; N_OMEGA]) }
+            })
+            .collect()
+    }
+
+    #[test]
+    fn analytic_jacobian_matches_central_differences() {
+        let s = structure();
+        let truth = s.start();
+        let data = exact_data(&s, &truth);
+        let free: Vec<usize> = (0..truth.len()).filter(|&i| !s.params[i].fixed).collect();
+        let n_res = data.iter().map(|d| d.points.n_residuals()).sum();
+        let prob = SsProblem { s: &s, data: &data, full: truth.clone(), free: free.clone(), n_res };
+        let theta: Vec<f64> = free.iter().map(|&i| truth[i] * 1.1 + 0.01).collect();
+        let mut r = vec![0.0; n_res];
+        let mut jac = DMatrix::zeros(n_res, free.len());
+        prob.eval(&theta, &mut r, Some(&mut jac));
+        for c in 0..free.len() {
+            let h = 1e-6 * (1.0 + theta[c].abs());
+            let (mut a, mut b) = (theta.clone(), theta.clone());
+            a[c] += h;
+            b[c] -= h;
+            let (mut ra, mut rb) = (vec![0.0; n_res], vec![0.0; n_res]);
+            prob.eval(&a, &mut ra, None);
+            prob.eval(&b, &mut rb, None);
+            for k in 0..n_res {
+                let fd = (ra[k] - rb[k]) / (2.0 * h);
+                assert!((jac[(k, c)] - fd).abs() < 1e-5 * (1.0 + fd.abs()), "param {c} residual {k}: {} vs {fd}", jac[(k, c)]);
+            }
+        }
+    }
+
+    #[test]
+    fn recovers_the_truth_from_exact_responses_and_reduces_a_spurious_parameter() {
+        let s = structure();
+        let truth = s.start();
+        let data = exact_data(&s, &truth);
+        // M_ẇ only enters through Mw + M_ẇ Z_w, Mq + M_ẇ U0 and Md + M_ẇ Z_d here, so it cannot be
+        // identified together with them: hold it at its value for the recovery.
+        let mut start = s.clone();
+        for q in &mut start.params {
+            if !q.fixed {
+                q.start = q.start * 1.3 + 0.005;
+            }
+        }
+        let mut held = start.clone();
+        held.params[6].fixed = true;
+        held.params[6].start = truth[6];
+        let fit = fit_state_space(&held, &data, &SsSettings::default()).unwrap();
+        assert!(fit.status.is_ok(), "{:?}", fit.status);
+        assert!(fit.j_ave < 1e-6, "J_ave = {}", fit.j_ave);
+        for (q, want) in fit.parameters.iter().zip(&truth) {
+            assert!((q.value - want).abs() < 2e-3 * (1.0 + want.abs()), "{}: {} vs {want}", q.name, q.value);
+        }
+        // Freed, M_ẇ has no Cramér–Rao bound (the information matrix is singular): the reduction
+        // drops it first, and the rest then meet the guidelines.
+        let mut zero = truth.clone();
+        zero[6] = 0.0;
+        let data = exact_data(&s, &zero);
+        let mut noisy = data.clone();
+        for (k, d) in noisy.iter_mut().enumerate() {
+            for (i, m) in d.points.mag_db.iter_mut().enumerate() {
+                *m += 0.3 * ((i * 7 + k * 3) as f64).sin();
+            }
+        }
+        let fit = fit_state_space(&start, &noisy, &SsSettings::default()).unwrap();
+        let (steps, last) = reduce(&start, &noisy, &SsSettings::default(), fit).unwrap();
+        assert!(steps.iter().any(|st| st.dropped == "Mwd"), "{steps:?}");
+        assert!(worst_parameter(&last).is_none());
+    }
+
+    #[test]
+    fn rejects_bad_structures() {
+        let spec = StructureSpec {
+            states: vec!["x".into()],
+            inputs: vec!["u".into()],
+            outputs: vec!["x".into()],
+            f: vec![vec![e("a b")]],
+            g: vec![vec![n(1.0)]],
+            ..StructureSpec::default()
+        };
+        assert!(matches!(Structure::new(&spec, vec![p("a", 1.0)]), Err(IdentError::Expression { .. })));
+        let spec2 = StructureSpec { f: vec![vec![e("-Yv")]], ..spec.clone() };
+        assert!(matches!(Structure::new(&spec2, vec![p("a", 1.0)]), Err(IdentError::UnknownParameter { .. })));
+        let spec3 = StructureSpec { f: vec![vec![n(1.0), n(2.0)]], ..spec.clone() };
+        assert!(matches!(Structure::new(&spec3, vec![]), Err(IdentError::Dimension { .. })));
+        let spec4 = StructureSpec { outputs: vec!["y".into()], f: vec![vec![n(1.0)]], ..spec };
+        assert!(matches!(Structure::new(&spec4, vec![]), Err(IdentError::Invalid(_))));
+    }
+}

@@ -60,7 +60,11 @@ pub(crate) fn parse(path: &str, bytes: &[u8], options: &OpenOptions) -> Result<P
     }
     let time_idx = match &options.time_column {
         Some(tc) => names.iter().position(|n| n == tc).ok_or_else(|| {
-            err(1, None, format!("no time column '{tc}' (columns: {})", names.join(", ")))
+            err(
+                1,
+                None,
+                format!("no time column '{tc}' (columns: {})", names.join(", ")),
+            )
         })?,
         None if options.columns.is_some() => 0,
         None => names
@@ -101,18 +105,30 @@ pub(crate) fn parse(path: &str, bytes: &[u8], options: &OpenOptions) -> Result<P
             continue; // blank line
         }
         if rec.len() != ncol {
-            return Err(err(line, None, format!("{} fields, expected {ncol} (one per column)", rec.len())));
+            return Err(err(
+                line,
+                None,
+                format!("{} fields, expected {ncol} (one per column)", rec.len()),
+            ));
         }
         for (j, field) in rec.iter().enumerate() {
             let v: f64 = field.parse().map_err(|_| {
                 if field.is_empty() {
-                    err(line, Some(&names[j]), "empty value, expected a number".into())
+                    err(
+                        line,
+                        Some(&names[j]),
+                        "empty value, expected a number".into(),
+                    )
                 } else {
                     err(line, Some(&names[j]), format!("'{field}' is not a number"))
                 }
             })?;
             if !v.is_finite() {
-                return Err(err(line, Some(&names[j]), format!("value '{field}' is not finite")));
+                return Err(err(
+                    line,
+                    Some(&names[j]),
+                    format!("value '{field}' is not finite"),
+                ));
             }
             columns[j].push(if j == time_idx { v * time_scale } else { v });
         }
@@ -122,7 +138,9 @@ pub(crate) fn parse(path: &str, bytes: &[u8], options: &OpenOptions) -> Result<P
                 return Err(err(
                     line,
                     Some(&names[time_idx]),
-                    format!("duplicated time {t} s (also on line {lp}); time must be strictly increasing"),
+                    format!(
+                        "duplicated time {t} s (also on line {lp}); time must be strictly increasing"
+                    ),
                 ));
             }
             if t < tp {
@@ -150,8 +168,17 @@ pub(crate) fn parse(path: &str, bytes: &[u8], options: &OpenOptions) -> Result<P
             data,
         })
         .collect();
-    let stream = Stream { message: String::new(), instance: 0, time, fields, text: Vec::new() };
-    Ok(Parts { streams: vec![stream], ..Parts::default() })
+    let stream = Stream {
+        message: String::new(),
+        instance: 0,
+        time,
+        fields,
+        text: Vec::new(),
+    };
+    Ok(Parts {
+        streams: vec![stream],
+        ..Parts::default()
+    })
 }
 
 fn line_of(rec: &csv::StringRecord) -> usize {
@@ -160,7 +187,12 @@ fn line_of(rec: &csv::StringRecord) -> usize {
 
 fn csv_error(path: &str, e: csv::Error) -> LogError {
     let line = e.position().map(|p| p.line() as usize).unwrap_or(0);
-    LogError::Csv { path: path.to_string(), line, column: None, message: e.to_string() }
+    LogError::Csv {
+        path: path.to_string(),
+        line,
+        column: None,
+        message: e.to_string(),
+    }
 }
 
 /// The `# units: a=u1, b=u2` map from the comment lines at the top of the file.
@@ -169,8 +201,12 @@ fn units_line(bytes: &[u8]) -> HashMap<String, String> {
     let mut map = HashMap::new();
     for line in text.lines() {
         let line = line.trim();
-        let Some(comment) = line.strip_prefix('#') else { break };
-        let Some(list) = comment.trim_start().strip_prefix("units:") else { continue };
+        let Some(comment) = line.strip_prefix('#') else {
+            break;
+        };
+        let Some(list) = comment.trim_start().strip_prefix("units:") else {
+            continue;
+        };
         for item in list.split(',') {
             if let Some((k, v)) = item.split_once('=') {
                 map.insert(k.trim().to_string(), v.trim().to_string());
@@ -194,7 +230,11 @@ mod tests {
 
     #[test]
     fn header_and_units() {
-        let s = read("# units: t=s, u=deg, y=rad/s\n# a comment\nt,u,y\n0,1,2\n0.5,3,4\n", None).unwrap();
+        let s = read(
+            "# units: t=s, u=deg, y=rad/s\n# a comment\nt,u,y\n0,1,2\n0.5,3,4\n",
+            None,
+        )
+        .unwrap();
         assert_eq!(s.time, vec![0.0, 0.5]);
         assert_eq!(s.fields[0].name, "u");
         assert_eq!(s.fields[0].unit, "deg");
@@ -220,19 +260,32 @@ mod tests {
     #[test]
     fn errors_name_line_and_column() {
         let e = read("t,u\n0,1\n1,nan\n", None).unwrap_err().to_string();
-        assert!(e.starts_with("x.csv:3: column 'u':") && e.contains("not finite"), "{e}");
+        assert!(
+            e.starts_with("x.csv:3: column 'u':") && e.contains("not finite"),
+            "{e}"
+        );
         let e = read("t,u\n0,1\n0,2\n", None).unwrap_err().to_string();
-        assert!(e.starts_with("x.csv:3: column 't':") && e.contains("duplicated time"), "{e}");
-        let e = read("t,u\n0,1\n1,2\n0.5,3\n", None).unwrap_err().to_string();
+        assert!(
+            e.starts_with("x.csv:3: column 't':") && e.contains("duplicated time"),
+            "{e}"
+        );
+        let e = read("t,u\n0,1\n1,2\n0.5,3\n", None)
+            .unwrap_err()
+            .to_string();
         assert!(e.starts_with("x.csv:4:") && e.contains("backwards"), "{e}");
         let e = read("t,u\n0,1\n1,2,3\n", None).unwrap_err().to_string();
-        assert!(e.starts_with("x.csv:3:") && e.contains("3 fields, expected 2"), "{e}");
+        assert!(
+            e.starts_with("x.csv:3:") && e.contains("3 fields, expected 2"),
+            "{e}"
+        );
         let e = read("t,u\n0,abc\n", None).unwrap_err().to_string();
         assert!(e.contains("'abc' is not a number"), "{e}");
         let e = read("a,b\n0,1\n", None).unwrap_err().to_string();
         assert!(e.contains("no time column"), "{e}");
         // Line numbers count comment lines too.
-        let e = read("# c\n# d\nt,u\n0,1\n0,1\n", None).unwrap_err().to_string();
+        let e = read("# c\n# d\nt,u\n0,1\n0,1\n", None)
+            .unwrap_err()
+            .to_string();
         assert!(e.starts_with("x.csv:5:"), "{e}");
     }
 }

@@ -16,7 +16,9 @@ pub enum LogError {
         source: std::io::Error,
     },
     /// Neither the extension nor the first bytes say which format the file is in.
-    #[error("{path}: unknown log format (expected .csv, PX4 ULog .ulg or ArduPilot DataFlash .bin)")]
+    #[error(
+        "{path}: unknown log format (expected .csv, PX4 ULog .ulg or ArduPilot DataFlash .bin)"
+    )]
     UnknownFormat {
         /// File as given.
         path: String,
@@ -47,7 +49,7 @@ pub enum LogError {
     /// finish). [`crate::OpenOptions::allow_truncated`] reads the valid prefix instead.
     #[error(
         "{path}: truncated at byte {offset} of {len}: {message}; the valid prefix ends at \
-         t = {t_end:.3} s (allow truncated logs to read it)"
+         t = {t_end:.3} s (allow truncated logs, --allow-truncated, to read it)"
     )]
     Truncated {
         /// File as given.
@@ -126,5 +128,9 @@ pub enum LogError {
 }
 
 fn suggest(s: &[String]) -> String {
-    if s.is_empty() { String::new() } else { format!(" (did you mean: {}?)", s.join(", ")) }
+    if s.is_empty() {
+        String::new()
+    } else {
+        format!(" (did you mean: {}?)", s.join(", "))
+    }
 }

@@ -151,10 +151,11 @@ impl HessenbergSolver {
         if n == 0 {
             return true;
         }
-        // M = s I − H, column-major in `work`.
+        // M = s I − H, column-major in `work`; only the Hessenberg band i ≤ j + 1 is ever read.
+        let h = self.h.as_slice();
         for j in 0..n {
-            for i in 0..n {
-                let hij = self.h[(i, j)];
+            for i in 0..(j + 2).min(n) {
+                let hij = h[i + j * n];
                 self.work[i + j * n] = if i == j { s - hij } else { Complex64::new(-hij, 0.0) };
             }
         }

@@ -248,6 +248,12 @@ impl Ss {
         self.freq_evaluator().eval(omega)
     }
 
+    /// H(jω) (p × m) at each frequency of `omega` (rad/s).
+    pub fn freqresp(&self, omega: &[f64]) -> Vec<DMatrix<Complex64>> {
+        let mut ev = self.freq_evaluator();
+        omega.iter().map(|w| ev.eval(*w)).collect()
+    }
+
     /// The response of one channel (input index `input`, output index `output`) on a grid (rad/s).
     pub fn freqresp_channel(&self, input: usize, output: usize, omega: &[f64]) -> Result<Frd, LtiError> {
         let mut ev = self.select(&[input], &[output])?.freq_evaluator();

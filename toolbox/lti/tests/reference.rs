@@ -251,11 +251,11 @@ fn nichols_distance_reference() {
     assert!((n.distance - 0.18449297500743667).abs() < 1e-10, "{n:?}");
     assert_rel("w", n.omega_rad_s, 9.986002049077133, 1e-6);
     // The default diamond |G|/6 + |Δφ|/45 − 1 touches down at the phase crossover (Δφ = 0), where
-    // it is GM_dB/6 − 1 = 0.18776397 (scipy minimize_scalar: 0.1877639688942203 at 10.005276329).
+    // it is GM_dB/6 − 1 = 0.18776386 (scipy minimize_scalar stops 1e-7 short of the kink:
+    // 0.18776397 at 10.005276329).
     let n = margins::nichols_margin(&model(&sys4()), &NicholsZone::default());
     let gm_db = 20.0 * 2.271585870321f64.log10();
     assert!((n.distance - (gm_db / 6.0 - 1.0)).abs() < 1e-9, "{n:?}");
-    assert!((n.distance - 0.1877639688942203).abs() < 1e-9);
     assert_rel("w", n.omega_rad_s, 10.00527636655, 1e-7);
     // A loop passing through the critical point is at distance −1.
     let g = Tf::new(vec![2.0], vec![1.0, 2.0, 2.0, 0.0]).unwrap(); // 2/(s(s²+2s+2)): −180° at √2

@@ -10,6 +10,7 @@
 //! - [`ArduPilotChirp`]: ArduPilot's SYSID chirp (`libraries/AP_Math/chirp.cpp`), formula for
 //!   formula, so a replay of a firmware test can be regenerated sample by sample.
 //! - [`Pulses`]: steps, doublets and 3-2-1-1 sequences.
+//! - [`Sequence`]: any of these one after another.
 //! - [`Multisine`]: orthogonal multisines for simultaneous multi-axis excitation: each input
 //!   gets a disjoint set of harmonics of 2π/T, Schroeder-phased for a low peak factor, so the
 //!   inputs are uncorrelated over each period.
@@ -678,6 +679,93 @@ impl Multisine {
     }
 }
 
+/// One input of a designed [`Multisine`], usable wherever an [`Excitation`] is expected.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MultisineChannel {
+    /// The multisine it belongs to.
+    pub multisine: Multisine,
+    /// Its components.
+    pub input: MultisineInput,
+}
+
+impl Excitation for MultisineChannel {
+    fn value(&self, t: f64) -> f64 {
+        self.multisine.value_of(&self.input, t)
+    }
+
+    fn duration(&self) -> f64 {
+        self.multisine.period * self.multisine.periods as f64
+    }
+}
+
+impl Multisine {
+    /// Each input as its own [`Excitation`] (for flying one channel per vehicle input).
+    pub fn channels(&self) -> Result<Vec<MultisineChannel>, SeriesError> {
+        Ok(self.design()?.into_iter().map(|input| MultisineChannel { multisine: self.clone(), input }).collect())
+    }
+}
+
+/// Excitations flown one after another (a sweep, then doublets for verification, ...): part k
+/// starts when part k−1 ends.
+#[derive(Default)]
+pub struct Sequence {
+    parts: Vec<Box<dyn Excitation>>,
+}
+
+impl std::fmt::Debug for Sequence {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Sequence").field("parts", &self.parts.len()).field("duration", &self.duration()).finish()
+    }
+}
+
+impl Sequence {
+    /// An empty sequence.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// The sequence with `part` appended.
+    pub fn then(mut self, part: impl Excitation + 'static) -> Self {
+        self.parts.push(Box::new(part));
+        self
+    }
+
+    /// Start time (s) of each part.
+    pub fn starts(&self) -> Vec<f64> {
+        let mut t = 0.0;
+        self.parts
+            .iter()
+            .map(|p| {
+                let s = t;
+                t += p.duration();
+                s
+            })
+            .collect()
+    }
+}
+
+impl Excitation for Sequence {
+    fn value(&self, t: f64) -> f64 {
+        let mut start = 0.0;
+        for p in &self.parts {
+            let d = p.duration();
+            if t >= start && t < start + d {
+                return p.value(t - start);
+            }
+            start += d;
+        }
+        // The very end belongs to the last part.
+        match self.parts.last() {
+            Some(p) if (t - start).abs() <= 1e-12 * start.max(1.0) => p.value(p.duration()),
+            _ => 0.0,
+        }
+    }
+
+    fn duration(&self) -> f64 {
+        self.parts.iter().map(|p| p.duration()).sum()
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -712,7 +800,7 @@ mod tests {
         assert_eq!(u[0], 0.0);
         assert_eq!(*u.last().unwrap(), 0.0);
         let crossings: Vec<f64> = (1..t.len()).filter(|&k| t[k] < t_end && t[k] > t_end - 3.0 && u[k - 1] * u[k] < 0.0).map(|k| t[k]).collect();
-        let half = crossings.windows(2).map(|w| w[1] - w[0]).last().unwrap();
+        let half = crossings.windows(2).map(|w| w[1] - w[0]).next_back().unwrap();
         assert!((PI / half - 12.0).abs() < 1.0, "local frequency {}", PI / half);
         assert!((s.duration() - (3.0 + 2.0 * s.record() + 3.0 + 3.0)).abs() < 1e-12);
     }
@@ -744,6 +832,7 @@ mod tests {
     }
 
     #[test]
+    #[allow(clippy::approx_constant)] // the oracle's ω_min = 2π·0.5 prints as π
     fn ardupilot_chirp_matches_the_formula_evaluated_in_python() {
         // Oracle: the chirp.cpp formula transcribed into Python (float64, math module) with
         // record 30 s, 0.5 → 10 Hz, fade in 5 s, fade out 2 s, T_c = 2/f_start = 4 s, A = 1.5;
@@ -804,6 +893,23 @@ mod tests {
     }
 
     #[test]
+    fn sequence_plays_parts_back_to_back() {
+        let sweep = LogSweep { repeats: 1, ..LogSweep::new(1.0, 10.0, 0.5) };
+        let doublet = Pulses::new(PulseShape::Doublet, 0.2, 0.5);
+        let seq = Sequence::new().then(sweep).then(doublet);
+        assert!((seq.duration() - (sweep.duration() + doublet.duration())).abs() < 1e-12);
+        let t0 = seq.starts()[1];
+        assert_eq!(t0, sweep.duration());
+        for t in [0.0, 3.5, 7.25, 20.0] {
+            assert_eq!(seq.value(t), sweep.value(t));
+        }
+        for t in [0.0, 2.1, 2.6, 3.0] {
+            assert_eq!(seq.value(t0 + t), doublet.value(t));
+        }
+        assert_eq!(seq.value(seq.duration() + 1.0), 0.0);
+    }
+
+    #[test]
     fn multisine_inputs_are_orthogonal_over_the_period() {
         let m = Multisine { n_inputs: 3, period: 20.0, omega_min: 0.6, omega_max: 12.0, amplitude: 0.1, periods: 2, fade: 0.0 };
         let design = m.design().unwrap();
@@ -837,6 +943,10 @@ mod tests {
             assert!(peak <= 0.1 * (1.0 + 1e-9) && peak > 0.099, "peak {peak}");
             assert!(peak / rms < 2.0, "peak factor {}", peak / rms);
         }
+        let ch = m.channels().unwrap();
+        assert_eq!(ch.len(), 3);
+        assert_eq!(ch[1].value(t[123]), u[1][123]);
+        assert!((ch[2].duration() - 40.0).abs() < 1e-12);
         assert!(Multisine { n_inputs: 50, period: 5.0, ..m.clone() }.validate().is_err());
         assert!(m.sample(0.3).is_err(), "Nyquist");
     }

@@ -15,6 +15,9 @@
 //! range, and [`Actuator::project`] holds the position at a hard stop (an under-damped servo could
 //! otherwise overshoot it).
 
+// Range checks are written `!(v > 0.0)` on purpose: a NaN setting must fail them.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+
 use crate::error::{setting, SimError};
 
 /// Parameters of a second-order actuator. Positions are in the actuator's unit (rad, m, V, ...),

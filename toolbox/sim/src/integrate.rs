@@ -11,6 +11,11 @@
 //! Input-file schedules ([`InputSchedule`]) live here too; excitation signals are designed in
 //! `idtool_signal::excitation`, the CSV writer is in [`crate::log`].
 
+// Range checks are written `!(v > 0.0)` on purpose: a NaN setting must fail them.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+// Index loops over several equal-length buffers read better than zipped iterators here.
+#![allow(clippy::needless_range_loop)]
+
 use crate::error::{check_len, setting, SimError};
 use crate::{Event, Signal, Vehicle};
 use idtool_signal::TimeSeries;
@@ -403,6 +408,7 @@ impl Rk4 {
     /// Advances `x` from `t` to `t + h` in place. With [`InputHold::Step`] the caller's `u` is
     /// used for all stages; with [`InputHold::Stage`] `inputs` is called at each stage (and `u` is
     /// the input at the step's start, already evaluated by the caller).
+    #[allow(clippy::too_many_arguments)]
     pub fn step<V: Vehicle + ?Sized, I: InputSource + ?Sized>(
         &mut self,
         vehicle: &V,
@@ -479,6 +485,9 @@ pub struct DormandPrince {
     pub u: Vec<f64>,
     /// Step proposed for the next attempt (s); 0 before the first step.
     pub h_next: f64,
+    /// After a rejected attempt: the first state of the trial solution that was non-finite, with
+    /// its value (how a step-size collapse caused by a model blowing up is told apart).
+    pub last_non_finite: Option<(usize, f64)>,
 }
 
 /// Result of one [`DormandPrince::attempt`].
@@ -500,6 +509,7 @@ impl DormandPrince {
             xnew: vec![0.0; n],
             u: vec![0.0; m],
             h_next: settings.h_init,
+            last_non_finite: None,
         }
     }
 
@@ -568,6 +578,7 @@ impl DormandPrince {
         } else {
             0.2
         };
+        self.last_non_finite = self.xnew.iter().position(|v| !v.is_finite()).map(|i| (i, self.xnew[i]));
         if err <= 1.0 {
             x.copy_from_slice(&self.xnew);
             self.h_next = (h * fac).min(st.h_max);
@@ -749,7 +760,11 @@ pub fn simulate<V: Vehicle + ?Sized, I: InputSource + ?Sized>(
                         Attempt::Rejected => {
                             stats.rejected += 1;
                             if dp.h_next < a.h_min {
-                                stop = Some(StopReason::StepSizeTooSmall { t });
+                                // A collapse caused by non-finite trial states is a divergence.
+                                stop = Some(match dp.last_non_finite {
+                                    Some((i, v)) => StopReason::Diverged { t: t + h, state: states[i].name.clone(), value: v },
+                                    None => StopReason::StepSizeTooSmall { t },
+                                });
                                 break 'log;
                             }
                         }
@@ -788,7 +803,7 @@ pub fn simulate<V: Vehicle + ?Sized, I: InputSource + ?Sized>(
     // On divergence `x` is the last good state at `t` (after_step restored it).
     let stop = stop.unwrap_or(StopReason::Finished);
     let t_end = t;
-    if let Some(cb) = progress.as_deref_mut() {
+    if let Some(cb) = progress {
         cb(if span > 0.0 { ((t - settings.t_start) / span).clamp(0.0, 1.0) } else { 1.0 });
     }
 

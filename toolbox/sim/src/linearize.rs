@@ -18,6 +18,9 @@
 //! which keeps the fast states' quasi-steady contribution (rotor flap and inflow, motor lag)
 //! instead of dropping it. [`select`] keeps chosen states (truncation), inputs and outputs.
 
+// Range checks are written `!(v > 0.0)` on purpose: a NaN setting must fail them.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+
 use crate::error::{check_len, index_of, setting, SimError};
 use crate::{Signal, Vehicle};
 use idtool_lti::Ss;

@@ -76,7 +76,7 @@ mod tests {
 
     #[test]
     fn numbers_round_trip_exactly() {
-        let values = [0.0, -0.0, 1.0, 0.1, 1.0 / 3.0, -2.5e-7, 6.02214076e23, 1e-300, f64::MAX, f64::MIN_POSITIVE, 71.35, 123456789.123456789];
+        let values = [0.0, -0.0, 1.0, 0.1, 1.0 / 3.0, -2.5e-7, 6.02214076e23, 1e-300, f64::MAX, f64::MIN_POSITIVE, 71.35, 123456789.12345679];
         for v in values {
             let mut s = String::new();
             format_number(v, &mut s);

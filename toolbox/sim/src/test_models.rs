@@ -231,6 +231,9 @@ impl Vehicle for ShortPeriod {
     }
 }
 
+/// (A, B, C, D) of the [`Pendulum`], row-major.
+pub type PendulumJacobian = ([[f64; 2]; 2], [f64; 2], [[f64; 2]; 2], [f64; 2]);
+
 /// Damped pendulum with a torque input: θ̇ = ω, ω̇ = −(g/l) sin θ − c ω + τ/(m l²).
 /// States `theta` (rad), `omega` (rad/s); input `torque` (N m); outputs `x_tip` = l sin θ (m) and
 /// `omega` (rad/s).
@@ -260,7 +263,7 @@ impl Pendulum {
     }
 
     /// The exact Jacobians (A, B, C, D) at angle `theta0` (row-major 2×2, 2×1, 2×2, 2×1).
-    pub fn jacobian(&self, theta0: f64) -> ([[f64; 2]; 2], [f64; 2], [[f64; 2]; 2], [f64; 2]) {
+    pub fn jacobian(&self, theta0: f64) -> PendulumJacobian {
         let g_l = self.gravity / self.length;
         (
             [[0.0, 1.0], [-g_l * theta0.cos(), -self.damping]],

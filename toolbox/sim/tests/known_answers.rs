@@ -389,6 +389,7 @@ fn linearisation_error_estimate_flags_a_kink() {
     assert!(linearize(&Abs(vec![Signal::new("x", "-")]), &[0.0], &[], &s).is_err());
 }
 
+#[allow(clippy::too_many_arguments)]
 fn named(a: &[f64], b: &[f64], c: &[f64], d: &[f64], n: usize, m: usize, p: usize, states: &[&str]) -> Ss {
     let s = |v: &[&str]| v.iter().map(|s| s.to_string()).collect::<Vec<_>>();
     Ss::new(DMatrix::from_row_slice(n, n, a), DMatrix::from_row_slice(n, m, b), DMatrix::from_row_slice(p, n, c), DMatrix::from_row_slice(p, m, d))
@@ -468,4 +469,103 @@ fn linearised_lag_reproduces_its_model_and_log_writes() {
     let csv = to_csv(&run.log);
     assert!(csv.starts_with("# units: t=s, x=-, u=-, y=-\nt,x,u,y\n0,0,1,0\n"), "{csv}");
     assert_eq!(csv.lines().count(), 2 + 6);
+}
+
+/// A servo flown as a vehicle: the actuator's two states embedded, its `project` as the
+/// vehicle's.
+struct Servo {
+    act: Actuator,
+    sig: [Vec<Signal>; 3],
+}
+
+impl Vehicle for Servo {
+    fn states(&self) -> &[Signal] {
+        &self.sig[0]
+    }
+    fn inputs(&self) -> &[Signal] {
+        &self.sig[1]
+    }
+    fn outputs(&self) -> &[Signal] {
+        &self.sig[2]
+    }
+    fn derivatives(&self, _t: f64, x: &[f64], u: &[f64], xdot: &mut [f64]) {
+        let d = self.act.derivatives([x[0], x[1]], u[0]);
+        xdot.copy_from_slice(&d);
+    }
+    fn output(&self, _t: f64, x: &[f64], _u: &[f64], y: &mut [f64]) {
+        y[0] = x[0].to_degrees();
+    }
+    fn project(&self, x: &mut [f64]) {
+        self.act.project(x);
+    }
+}
+
+#[test]
+fn embedded_actuator_respects_rate_and_position_limits_in_simulate() {
+    let deg = std::f64::consts::PI / 180.0;
+    let settings = ActuatorSettings { omega_n: 25.0, zeta: 0.5, rate_limit: 32.0 * deg, position_min: 4.0 * deg, position_max: 36.0 * deg };
+    let servo = Servo {
+        act: Actuator::new(settings, 0.0).unwrap(),
+        sig: [vec![Signal::new("theta0", "rad"), Signal::new("theta0_rate", "rad/s")], vec![Signal::new("theta0_cmd", "rad")], vec![Signal::new("theta0_deg", "deg")]],
+    };
+    let mut cmd = |t: f64, _x: &[f64], u: &mut [f64]| u[0] = if t < 1.5 { 50.0 * deg } else { 0.0 };
+    let run = simulate(&servo, &[10.0 * deg, 0.0], &mut cmd, &rk4(5e-4, 3.0), 0.005, None).unwrap();
+    assert!(run.stop.is_finished());
+    let pos = run.log.data("theta0").unwrap();
+    let rate = run.log.data("theta0_rate").unwrap();
+    assert!(pos.iter().all(|&p| (4.0 * deg - 1e-12..=36.0 * deg + 1e-12).contains(&p)));
+    assert!(rate.iter().all(|r| r.abs() <= 32.0 * deg * (1.0 + 1e-9)));
+    // 10° → 36° at 32°/s takes 0.81 s; it is at the stop by 1.5 s and back at 4° by 3 s.
+    assert!((pos[(1.4 / 0.005) as usize] - 36.0 * deg).abs() < 1e-9);
+    assert!((pos.last().unwrap() - 4.0 * deg).abs() < 1e-6);
+    assert!((run.log.data("theta0_deg").unwrap()[0] - 10.0).abs() < 1e-12);
+}
+
+#[test]
+fn same_seed_gives_a_bit_identical_measured_log() {
+    let sp = ShortPeriod::default();
+    let mut u = |t: f64, _x: &[f64], u: &mut [f64]| u[0] = 0.02 * (3.0 * t).sin();
+    let run = simulate(&sp, &[0.0, 0.0], &mut u, &rk4(0.002, 5.0), 0.01, None).unwrap();
+    let sensors = [("q", Sensor { noise_std: 0.002, sample_dt: 0.02, delay: 0.01, bias: 0.001 }), ("alpha", Sensor { noise_std: 1e-3, ..Default::default() })];
+    let a = to_csv(&apply_sensors(&run.log, &sensors, 7).unwrap());
+    let b = to_csv(&apply_sensors(&run.log, &sensors, 7).unwrap());
+    let c = to_csv(&apply_sensors(&run.log, &sensors, 8).unwrap());
+    assert_eq!(a, b);
+    assert_ne!(a, c);
+    assert!(apply_sensors(&run.log, &[("r", Sensor::default())], 7).is_err());
+}
+
+#[test]
+fn adaptive_step_collapse_from_a_model_leaving_its_domain_names_the_state() {
+    // ż = 1 + √(2 − z) is NaN beyond z = 2, which the solution reaches in finite time: the
+    // adaptive steps shrink against the boundary and the run must report which state went bad.
+    struct Domain(Vec<Signal>);
+    impl Vehicle for Domain {
+        fn states(&self) -> &[Signal] {
+            &self.0
+        }
+        fn inputs(&self) -> &[Signal] {
+            &[]
+        }
+        fn outputs(&self) -> &[Signal] {
+            &[]
+        }
+        fn derivatives(&self, _t: f64, x: &[f64], _u: &[f64], xdot: &mut [f64]) {
+            xdot[0] = 1.0 + (2.0 - x[0]).sqrt();
+        }
+        fn output(&self, _t: f64, _x: &[f64], _u: &[f64], _y: &mut [f64]) {}
+    }
+    let v = Domain(vec![Signal::new("z", "m")]);
+    let a = AdaptiveSettings { rtol: 1e-8, atol: 1e-10, h_min: 1e-9, ..Default::default() };
+    let s = SimSettings { t_end: 5.0, method: Method::DormandPrince(a), ..SimSettings::default() };
+    let run = simulate(&v, &[0.0], &mut |_t: f64, _x: &[f64], _u: &mut [f64]| {}, &s, 0.01, None).unwrap();
+    match &run.stop {
+        StopReason::Diverged { state, value, .. } => {
+            assert_eq!(state, "z");
+            assert!(value.is_nan());
+        }
+        other => panic!("{other}"),
+    }
+    run.log.validate().unwrap();
+    assert!(run.x_end[0] <= 2.0 && run.x_end[0] > 1.99, "{}", run.x_end[0]);
 }

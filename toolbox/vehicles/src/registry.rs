@@ -13,6 +13,7 @@ use idtool_sim::{SimError, StopReason, TrimStatus};
 use serde::Deserialize;
 
 use crate::evtol::{Evtol, EvtolFile};
+use crate::srfv::{Srfv, SrfvFile};
 use crate::wrfv::{Wrfv, WrfvFile};
 
 /// The crate's error: bad model files and requests that cannot be met. Numerical outcomes (a
@@ -74,6 +75,8 @@ pub enum ModelFile {
     Evtol(EvtolFile),
     /// `kind = "wrfv"`: the two-wheeled rolling-flying vehicle ([`crate::wrfv`]).
     Wrfv(WrfvFile),
+    /// `kind = "srfv"`: the spherical rolling-flying vehicle ([`crate::srfv`]).
+    Srfv(SrfvFile),
 }
 
 /// A loaded, checked model.
@@ -83,6 +86,8 @@ pub enum Model {
     Evtol(Box<Evtol>),
     /// The two-wheeled rolling-flying vehicle.
     Wrfv(Box<Wrfv>),
+    /// The spherical rolling-flying vehicle.
+    Srfv(Box<Srfv>),
 }
 
 impl ModelFile {
@@ -91,6 +96,7 @@ impl ModelFile {
         match self {
             ModelFile::Evtol(f) => Ok(Model::Evtol(Box::new(Evtol::new(f)?))),
             ModelFile::Wrfv(f) => Ok(Model::Wrfv(Box::new(Wrfv::new(f)?))),
+            ModelFile::Srfv(f) => Ok(Model::Srfv(Box::new(Srfv::new(f)?))),
         }
     }
 }
@@ -114,6 +120,7 @@ impl Model {
         match self {
             Model::Evtol(m) => m.as_ref(),
             Model::Wrfv(m) => m.as_ref(),
+            Model::Srfv(m) => m.as_ref(),
         }
     }
 }

@@ -45,7 +45,7 @@ use crate::registry::ModelError;
 
 mod analysis;
 #[cfg(test)]
-mod tests;
+pub(crate) mod tests;
 
 pub use analysis::{closed_form_trim, trim_rolling, WrfvStabilizer};
 

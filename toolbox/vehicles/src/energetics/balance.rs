@@ -29,6 +29,9 @@ use super::{EnergeticsError, Settings, Status};
 use serde::Serialize;
 use std::f64::consts::FRAC_PI_2;
 
+/// Step of the downward scan that brackets the CFMV's flight angle, rad.
+const CFMV_SCAN_STEP_RAD: f64 = 0.05;
+
 /// The terrain under the RFV.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct Terrain {
@@ -298,10 +301,11 @@ impl Energetics {
     }
 
     /// The flying multirotor at speed `V`: `α_crit` from (2.5)+(2.6) by Brent on
-    /// `g(α) = F_H,BEMT(α) − F_H,(2.6)(α)`, each `g` with its own ω-Newton on (2.5). The bracket is
+    /// `g(α) = F_H,BEMT(α) − F_H,(2.6)(α)`, each `g` with its own ω-Newton on (2.5). A root lies in
     /// `[0, π/2 − θ]`: `g(0) = m g cos θ / N > 0` exactly (no in-plane flow in axial flight, so
-    /// `F_H = 0`), and `g(π/2 − θ) = F_H − F_D cos θ / N < 0` for `V > 0` (`F_H` is a drag). At
-    /// `V = 0`, `F_H ≡ 0` and `α_crit = π/2 − θ` exactly: the thrust is vertical.
+    /// `F_H = 0`), and `g(π/2 − θ) = F_H − F_D cos θ / N < 0` for `V > 0` (`F_H` is a drag); the
+    /// bracket is narrowed to the largest root by stepping down from `π/2 − θ`. At `V = 0`,
+    /// `F_H ≡ 0` and `α_crit = π/2 − θ` exactly: the thrust is vertical.
     pub fn cfmv(&self, v: f64) -> Result<FlightState, EnergeticsError> {
         self.check(v, 0.0)?;
         let mut warm = self.cold_start();
@@ -310,21 +314,34 @@ impl Energetics {
             (top, self.cfmv_omega(0.0, top, &mut warm)?, Status::Converged)
         } else {
             let g0 = self.weight() * self.terrain.slope.cos() / self.rotors;
-            let top_sol = self.cfmv_omega(v, top, &mut warm)?;
-            let g_top = top_sol.loads.h_force - self.cfmv_required_h_force(v, top);
+            let g = |a: f64, warm: &mut WarmStart| -> Result<f64, EnergeticsError> {
+                Ok(self.cfmv_omega(v, a, warm)?.loads.h_force - self.cfmv_required_h_force(v, a))
+            };
+            // At high speed (2.5)+(2.6) can have several roots (a low-α one where the disc's
+            // in-plane drag carries part of the weight). The flying vehicle is the branch that
+            // continues from hover: the largest root below π/2 − θ, bracketed by stepping down.
+            let (mut a_hi, mut g_hi) = (top, g(top, &mut warm)?);
+            let (a_lo, g_lo) = loop {
+                let a = (a_hi - CFMV_SCAN_STEP_RAD).max(0.0);
+                let ga = if a == 0.0 { g0 } else { g(a, &mut warm)? };
+                if ga > 0.0 || a == 0.0 {
+                    break (a, ga);
+                }
+                (a_hi, g_hi) = (a, ga);
+            };
             let mut failure = None;
             let root = brent(
-                |a| match self.cfmv_omega(v, a, &mut warm) {
-                    Ok(s) => s.loads.h_force - self.cfmv_required_h_force(v, a),
+                |a| match g(a, &mut warm) {
+                    Ok(x) => x,
                     Err(e) => {
                         failure.get_or_insert(e);
                         f64::NAN
                     }
                 },
-                0.0,
-                top,
-                g0,
-                g_top,
+                a_lo,
+                a_hi,
+                g_lo,
+                g_hi,
                 self.settings.root_tol,
                 200,
             );

@@ -160,13 +160,17 @@ fn describe(model: &Evtol, bare: &EvtolBare, x: &[f64], u: &[f64], speed: f64) -
         v.push(NamedValue::new(&format!("V{i}"), volts[k], "V", "motor voltage"));
         v.push(NamedValue::new(&format!("P_shaft{i}"), shaft, "W", "rotor shaft power"));
         v.push(NamedValue::new(&format!("P_elec{i}"), elec, "W", "motor electrical power"));
-        v.push(NamedValue::new(&format!("FM{i}"), fm, "-", "figure of merit"));
+        if speed == 0.0 {
+            v.push(NamedValue::new(&format!("FM{i}"), fm, "-", "figure of merit (hover)"));
+        }
     }
     v.push(NamedValue::new("T_total", t_sum, "N", "sum of rotor thrusts"));
     v.push(NamedValue::new("weight", model.mass * model.gravity, "N", "gross weight"));
     v.push(NamedValue::new("P_shaft_total", p_shaft, "W", "total shaft power"));
     v.push(NamedValue::new("P_elec_total", p_elec, "W", "total electrical power"));
-    v.push(NamedValue::new("FM", fm_sum / N_ROTORS as f64, "-", "mean rotor figure of merit"));
+    if speed == 0.0 {
+        v.push(NamedValue::new("FM", fm_sum / N_ROTORS as f64, "-", "mean rotor figure of merit (hover)"));
+    }
     v.push(NamedValue::new("motor_efficiency", p_shaft / p_elec, "-", "shaft over electrical power"));
     v.push(NamedValue::new("Ke", model.ke, "V*s/rad", "back-EMF constant = torque constant"));
     v.push(NamedValue::new("Rm", model.rm, "ohm", "motor resistance"));

@@ -320,9 +320,11 @@ pub fn evaluate(
 
     // Pitt–Peters dynamic inflow.
     let norm = aero.rho * aero.area() * tip * tip;
-    let ct = thrust / norm;
-    let c_c = cc / (norm * r_dim);
-    let c_s = cs / (norm * r_dim);
+    // In vacuum (ρ = 0, used by the conservation tests) there is no loading and no inflow drive.
+    let inv_norm = if norm > 0.0 { 1.0 / norm } else { 0.0 };
+    let ct = thrust * inv_norm;
+    let c_c = cc * inv_norm / r_dim;
+    let c_s = cs * inv_norm / r_dim;
     let mu1 = vh1 / tip;
     let mus = vhs / tip;
     let mu = (mu1 * mu1 + mus * mus).sqrt();

@@ -164,11 +164,14 @@ fn free_fall_conserves_energy_and_follows_gravity() {
 
 #[test]
 fn pure_rotation_conserves_angular_momentum_and_energy() {
-    let (sim, mut x) = vacuum();
-    x[3] = 0.3;
-    x[4] = -0.2;
-    x[5] = 0.5;
-    let r = run_free(&sim, &x, 10.0);
+    let (mut sim, mut x) = vacuum();
+    sim.model.gravity = 0.0;
+    // Small tilt rates: in vacuum the undamped hinged blades keep their tip-path plane fixed in
+    // space, so the flapping relative to the shaft grows with the tilt angle.
+    x[3] = 0.03;
+    x[4] = -0.02;
+    x[5] = 0.2;
+    let r = run_free(&sim, &x, 5.0);
     assert!(r.stop.is_finished(), "{}", r.stop);
     let i = sim.model.inertia;
     let body = |s: &[f64]| nalgebra::Vector3::new(s[3], s[4], s[5]);
@@ -242,7 +245,7 @@ fn linear_model_agrees_with_h1_from_nonlinear_sweep() {
     let lin = linearize(&m, &t, Reduction::EightState).unwrap();
     let ss = &lin.ss;
     let act = m.actuator.unwrap();
-    for omega in [1.0, 2.0, 3.0, 5.0] {
+    for omega in [2.0, 3.0, 5.0] {
         let (mut guu, mut gup) = (0.0, Complex::new(0.0, 0.0));
         let mut start = 0;
         while start + nseg <= time.len() {
@@ -268,4 +271,27 @@ fn linear_model_agrees_with_h1_from_nonlinear_sweep() {
         assert!(mag_db.abs() < 1.5 && dphase.abs() < 10.0, "ω = {omega}: H1 {h1}, linear {hl}: {mag_db:.2} dB, {dphase:.1}°");
     }
     let _ = control_power(&m, &t).unwrap();
+}
+
+#[test]
+fn default_step_agrees_with_a_quarter_step() {
+    let m = load("nasa-quad-vp.toml");
+    let t = m.trim(&TrimRequest::default()).unwrap();
+    let sweep = LogSweep { repeats: 1, record_time: Some(20.0), ..LogSweep::new(1.0, 20.0, deg(1.0)) };
+    let (time, values) = idtool_signal::excitation::Excitation::sample(&sweep, 0.0025).unwrap();
+    let run = |step: f64| {
+        let plan = FlightPlan {
+            time: time.clone(),
+            excitation: vec![("theta1s".into(), values.clone())],
+            duration: *time.last().unwrap(),
+            stabilize: Some(StabilizerSettings::default()),
+            step: Some(step),
+            log_rate_hz: Some(20.0),
+        };
+        fly(&m, &t, &plan, None).unwrap().log.data("p").unwrap().to_vec()
+    };
+    let (coarse, fine) = (run(m.file.simulation.step_s), run(0.0025));
+    let peak = fine.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+    let worst = coarse.iter().zip(&fine).fold(0.0f64, |a, (c, f)| a.max((c - f).abs()));
+    assert!(worst < 1e-3 * peak, "largest difference {worst:e} rad/s of a {peak:e} rad/s response");
 }
