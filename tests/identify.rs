@@ -1,6 +1,7 @@
 //! End-to-end tests of `idtool identify` and `idtool verify`: the real X8 yaw sweep, synthetic
-//! known systems, bad input (exit code 2), and the benchmarks (ignored; run with
-//! `cargo test --release --test integration identify::bench -- --ignored --nocapture`).
+//! known systems, bad input (exit code 2), and the benchmarks (ignored; time a release binary with
+//! `cargo build --release --bin idtool && IDTOOL_BIN=target/release/idtool cargo test --test
+//! integration identify::bench -- --ignored --nocapture --test-threads 1`).
 
 use crate::util::{external, idtool};
 use std::path::Path;
@@ -163,6 +164,18 @@ mod bench {
     use super::*;
     use std::time::Instant;
 
+    /// The binary to time: `IDTOOL_BIN` (e.g. a release build) or the one built with the tests.
+    fn bin() -> assert_cmd::Command {
+        match std::env::var_os("IDTOOL_BIN") {
+            Some(p) => {
+                let mut c = assert_cmd::Command::new(p);
+                c.current_dir(crate::util::repo());
+                c
+            }
+            None => idtool(),
+        }
+    }
+
     /// One `idtool identify` process on a 100 s, 100 Hz SISO log: 5 windows, 100 frequencies,
     /// a second-order LOES with delay. Run in release (see the module docs).
     #[test]
@@ -172,7 +185,7 @@ mod bench {
         write_siso_log(&dir.path().join("good.csv"), |_, _, _, _| {});
         let case = siso_case(dir.path(), "good.csv", 0.7);
         let t0 = Instant::now();
-        let out = idtool().args(["identify", case.to_str().unwrap(), "--json"]).output().unwrap();
+        let out = bin().args(["identify", case.to_str().unwrap(), "--json"]).output().unwrap();
         let dt = t0.elapsed();
         assert!(out.status.success());
         let v = json(&out.stdout);
@@ -204,7 +217,7 @@ mod bench {
         let case = dir.path().join("hover.toml");
         std::fs::write(&case, idtool_ident::test_models::hover_case_toml(&files, 0.02)).unwrap();
         let t0 = Instant::now();
-        let out = idtool().args(["identify", case.to_str().unwrap(), "--json"]).output().unwrap();
+        let out = bin().args(["identify", case.to_str().unwrap(), "--json"]).output().unwrap();
         let dt = t0.elapsed();
         assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
         let v = json(&out.stdout);

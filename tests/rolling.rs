@@ -52,12 +52,13 @@ fn wrfv_simulate_writes_the_log() {
     for c in ["alpha", "theta1", "v_odom", "sigma_dot_odom", "F_N1", "omega_x", "f_z", "M_x"] {
         assert!(header.split(',').any(|h| h == c), "no column {c} in {header}");
     }
-    // A moment pulse on the axle at rest: α responds, the wheels hold (odometry speed ≈ 0).
+    // A 1 s, 0.01 N·m pitch-moment pulse at rest: α rises towards M_x/(m_B g |h|) = 0.154 rad and,
+    // lightly damped, overshoots, but never beyond twice the static value.
     let names: Vec<&str> = header.split(',').collect();
     let ia = names.iter().position(|h| *h == "alpha").unwrap();
     let rows: Vec<Vec<f64>> = text.lines().filter(|l| !l.starts_with('#')).skip(1).map(|l| l.split(',').map(|f| f.parse().unwrap()).collect()).collect();
     let max_alpha = rows.iter().map(|r| r[ia].abs()).fold(0.0, f64::max);
-    assert!(max_alpha > 1e-3 && max_alpha < 0.2, "alpha peak {max_alpha}");
+    assert!(max_alpha > 0.2 && max_alpha < 2.0 * 0.01 / (1.1 * 9.81 * 0.006), "alpha peak {max_alpha}");
 }
 
 #[test]
@@ -80,7 +81,7 @@ fn bad_model_files_exit_2_naming_the_field() {
 #[test]
 fn impossible_operating_points_exit_2() {
     // Reversing with the thrust tilted forward needs negative thrust.
-    let out = idtool().args(["trim", "--model", "models/wrfv-set1.toml", "--speed", "-1"]).output().unwrap();
+    let out = idtool().args(["trim", "--model", "models/wrfv-set1.toml", "--speed=-1"]).output().unwrap();
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("only push"), "{}", String::from_utf8_lossy(&out.stderr));
     // The SRFV has only its rest trim.
@@ -89,9 +90,7 @@ fn impossible_operating_points_exit_2() {
 }
 
 #[test]
-#[ignore = "idtool sweep accepts --unit deg, rad or V only; the rolling vehicles' inputs are in N and N*m (toolbox/cli/sweep.rs, see the rolling report)"]
 fn srfv_sweep_writes_a_log() {
-    // Run: cargo test --test integration rolling::srfv_sweep_writes_a_log -- --ignored
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("sweep.csv");
     idtool()

@@ -311,9 +311,23 @@ fn verification_plot(axis: &Axis, log: &TimeSeries, id: &Verification, pm: &Veri
         if let Some(pk) = pk {
             lines.push(Line { label: "perturbation model".into(), y: pm.predicted[pk].iter().map(|v| v * scale).collect(), dashed: true });
         }
-        panels.push(Panel { ylabel: format!("Δ{} [CIFER units]", out.output), lines });
+        let unit = log.channel(&out.output).map(|c| cifer_unit(&c.unit)).unwrap_or("-");
+        panels.push(Panel { ylabel: format!("Δ{} [{unit}]", out.output), lines });
     }
     Ok(idtool_plot::time_history_svg(&format!("{} doublet — verification", axis.name), &id.time, &panels)?)
+}
+
+/// The unit a channel is shown in after VERIFY's weighting (`verify::unit_weight`).
+fn cifer_unit(si: &str) -> &'static str {
+    match si.trim() {
+        "rad" => "deg",
+        "rad/s" => "deg/s",
+        "rad/s^2" | "rad/s²" => "deg/s²",
+        "m" => "ft",
+        "m/s" => "ft/s",
+        "m/s^2" | "m/s²" => "ft/s²",
+        _ => "-",
+    }
 }
 
 fn summary_json(

@@ -80,7 +80,7 @@ use std::path::{Path, PathBuf};
 
 /// Arguments of `idtool identify`.
 #[derive(clap::Args)]
-#[command(after_help = "Examples:\n  idtool identify models/cases/x8yaw.toml\n  idtool identify ../shared/data/external/x8yaw.csv --columns t,yaw_out,gz --input yaw_out --output gz --fmin 0.5 --fmax 30 --loes 1/2 --delay")]
+#[command(after_help = "Examples:\n  idtool identify models/cases/x8yaw.toml\n  idtool identify ../shared/data/external/x8yaw.csv --columns t,yaw_out,gz --input yaw_out --output gz --fmin 0.7 --fmax 30 --loes 1/2 --delay")]
 pub struct Args {
     /// An identification case file (.toml) or, for the quick form, a log (CSV, ULog, DataFlash).
     pub target: PathBuf,

@@ -2,8 +2,8 @@
 //! on one mixer input and flies it on the nonlinear simulation from trim, writing the log.
 //!
 //! With `--stabilize` a low-gain attitude/velocity/height hold (idtool_vehicles'
-//! `StabilizerSettings`: attitude loops at 1 rad/s, heading 0.4 rad/s, ζ = 0.7, 0.02 rad of
-//! attitude per m/s of velocity, heave damping 0.3 /s) is wrapped around the bare airframe, as a
+//! `StabilizerSettings`: attitude loops at 3 rad/s, heading 1 rad/s, ζ = 0.7, 0.05 rad of
+//! attitude per m/s of velocity, heave damping 0.5 /s, height 0.05 /s²) is wrapped around the bare airframe, as a
 //! pilot or a safety loop would be during a sweep. The excitation is then added at the mixer
 //! input; the logged mixer input (channel `<input>`, e.g. `theta1s`) is the identification input,
 //! and `<input>_exc` is the designed excitation alone.
@@ -61,7 +61,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     })?;
     let scale = match (args.unit.as_str(), si_unit.as_str()) {
         ("deg", "rad") => std::f64::consts::PI / 180.0,
-        ("rad", "rad") | ("V", "V") => 1.0,
+        (u, s) if u == s => 1.0,
         (u, s) => return Err(input(format!("--unit {u}: input '{}' is in {s} (use {})", args.input, if s == "rad" { "deg or rad" } else { s }))),
     };
     let sweep = LogSweep { repeats: args.repeats, ..LogSweep::new(args.wmin, args.wmax, args.amplitude * scale) };

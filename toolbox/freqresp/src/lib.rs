@@ -36,9 +36,11 @@
 //! let est = estimate(&[Record { dt, inputs: vec![&u], outputs: vec![&y] }], &settings).unwrap();
 //! let h = est.response(0, 0); // input 0 → output 0, composite over 5 windows
 //! assert!((h.frd.response[0] - g.response(1.1)).norm() < 0.05 * g.response(1.1).norm());
-//! assert!(h.frd.coherence.as_ref().unwrap().iter().all(|g| *g > 0.99));
+//! assert!(h.frd.coherence.as_ref().unwrap().iter().all(|g| *g > 0.95)); // no noise: leakage only
 //! ```
 #![deny(missing_docs)]
+// `!(x > 0.0)` is deliberate: it is true for NaN as well, which is the point of those guards.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
 
 mod composite;
 mod conditioning;
@@ -53,5 +55,7 @@ pub mod test_systems;
 pub mod transform;
 
 pub use error::FreqRespError;
-pub use estimate::{Estimate, FrequencyResponse, Record, Status, WindowInfo, WindowResponse, estimate};
+pub use estimate::{
+    Estimate, FrequencyResponse, Record, Status, WindowInfo, WindowResponse, estimate,
+};
 pub use settings::{Detrend, Settings};

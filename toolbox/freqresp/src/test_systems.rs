@@ -77,7 +77,10 @@ pub struct Tustin {
 impl Tustin {
     /// `num`, `den` in descending powers of s, `den.len() ≤ 3`, `num.len() ≤ den.len()`.
     pub fn new(num: &[f64], den: &[f64], dt: f64) -> Self {
-        assert!(den.len() <= 3 && num.len() <= den.len() && !den.is_empty(), "order ≤ 2, proper");
+        assert!(
+            den.len() <= 3 && num.len() <= den.len() && !den.is_empty(),
+            "order ≤ 2, proper"
+        );
         // Pad to second order: p(s) = p0 s² + p1 s + p2.
         let pad = |p: &[f64]| -> [f64; 3] {
             let mut q = [0.0; 3];
@@ -129,7 +132,10 @@ impl Tustin {
     /// Response of the continuous system, `H(jω)`.
     pub fn continuous_response(&self, omega: f64) -> Complex64 {
         let s = Complex64::new(0.0, omega);
-        let poly = |p: &[f64]| p.iter().fold(Complex64::new(0.0, 0.0), |acc, c| acc * s + c);
+        let poly = |p: &[f64]| {
+            p.iter()
+                .fold(Complex64::new(0.0, 0.0), |acc, c| acc * s + c)
+        };
         poly(&self.num) / poly(&self.den)
     }
 }
@@ -144,7 +150,10 @@ mod tests {
         for w in [0.3, 2.0, 5.0, 20.0, 100.0] {
             let warped = 2.0 / 0.01 * (w * 0.01 / 2.0_f64).tan();
             let (d, c) = (g.response(w), g.continuous_response(warped));
-            assert!((d - c).norm() < 1e-12 * c.norm().max(1.0), "ω={w}: {d} vs {c}");
+            assert!(
+                (d - c).norm() < 1e-12 * c.norm().max(1.0),
+                "ω={w}: {d} vs {c}"
+            );
         }
     }
 
@@ -156,9 +165,9 @@ mod tests {
         let u: Vec<f64> = (0..20000).map(|k| (w * k as f64 * dt).sin()).collect();
         let y = g.filter(&u);
         let h = g.response(w);
-        for k in 19000..19100 {
+        for (k, yk) in y.iter().enumerate().skip(19000).take(100) {
             let want = h.norm() * (w * k as f64 * dt + h.arg()).sin();
-            assert!((y[k] - want).abs() < 1e-9, "k={k}");
+            assert!((yk - want).abs() < 1e-9, "k={k}");
         }
     }
 
@@ -167,6 +176,9 @@ mod tests {
         let x = white_noise(100_000, 1.0, 42);
         let m = x.iter().sum::<f64>() / x.len() as f64;
         let v = x.iter().map(|v| (v - m) * (v - m)).sum::<f64>() / x.len() as f64;
-        assert!(m.abs() < 0.01 && (v - 1.0).abs() < 0.015, "mean {m}, variance {v}");
+        assert!(
+            m.abs() < 0.01 && (v - 1.0).abs() < 0.015,
+            "mean {m}, variance {v}"
+        );
     }
 }

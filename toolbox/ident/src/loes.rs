@@ -296,10 +296,9 @@ fn numerator_ls(d: &LoesData, den: &[f64], tau: f64, m: usize, fixed: &[Option<f
         let q = tc * poly_desc(den, s) * (s * tau).exp();
         let wt = crate::cost::coherence_weight(d.points.coherence[k]).sqrt();
         let mut rhs = Complex64::new(1.0, 0.0);
-        for i in 0..=m {
-            let basis = s.powu((m - i) as u32) / q;
-            if let Some(v) = fixed[i] {
-                rhs -= basis * v;
+        for (i, f) in fixed.iter().enumerate().take(m + 1) {
+            if let Some(v) = f {
+                rhs -= s.powu((m - i) as u32) / q * v;
             }
         }
         for (c, &i) in free.iter().enumerate() {

@@ -317,7 +317,7 @@ mod tests {
         let mut s = TimeSeries::new(time.clone());
         s.push("de", "rad", u.clone()).unwrap();
         s.push("q", "rad/s", y.iter().map(|v| v + 0.3).collect()).unwrap();
-        let v = verify(&[m.clone()], &s, &VerifySettings::default()).unwrap();
+        let v = verify(std::slice::from_ref(&m), &s, &VerifySettings::default()).unwrap();
         assert!(v.j_rms < 1e-6, "J_RMS = {}", v.j_rms);
         assert!((v.shifts[0].shift - 0.1).abs() < 1e-6, "{:?}", v.shifts);
         assert!((v.outputs[0].weight - 57.29578).abs() < 1e-4);

@@ -295,8 +295,8 @@ mod tests {
     fn hessenberg_is_similar_and_upper_hessenberg() {
         let a = DMatrix::from_fn(6, 6, |i, j| ((i * 7 + j * 3) % 11) as f64 - 5.0 + if i == j { 2.0 } else { 0.0 });
         let (h, q) = hessenberg(&a);
-        for i in 0..6 {
-            for j in 0..(i as usize).saturating_sub(1) {
+        for i in 0..6usize {
+            for j in 0..i.saturating_sub(1) {
                 assert_eq!(h[(i, j)], 0.0);
             }
         }

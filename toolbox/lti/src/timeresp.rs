@@ -167,11 +167,11 @@ pub fn lsim(sys: &Ss, time: &[f64], u: &DMatrix<f64>, x0: Option<&[f64]>, input_
     let (phi, gamma) = linalg::expm_zoh(&sys.a, &sys.b, dt);
     let mut gamma0 = gamma.clone();
     let mut gamma1 = DMatrix::<f64>::zeros(n, m);
-    for j in 0..m {
-        if frac[j] > 0.0 {
+    for (j, delta) in frac.iter().enumerate() {
+        if *delta > 0.0 {
             let bj = sys.b.columns(j, 1).into_owned();
-            let (phi_a, g_a) = linalg::expm_zoh(&sys.a, &bj, dt - frac[j]);
-            let (_, g_b) = linalg::expm_zoh(&sys.a, &bj, frac[j]);
+            let (phi_a, g_a) = linalg::expm_zoh(&sys.a, &bj, dt - delta);
+            let (_, g_b) = linalg::expm_zoh(&sys.a, &bj, *delta);
             gamma0.set_column(j, &g_a.column(0));
             gamma1.set_column(j, &(phi_a * g_b).column(0));
         }

@@ -238,11 +238,15 @@ mod tests {
     fn flight_angle_tilts_forward_and_falls_with_speed() {
         // α_crit(V) < π/2 − atan(F_D/(m g)): the F_H sign check of the digest §4.6.
         let e = chain();
-        let mut last = FRAC_PI_2;
-        for v in [1.0, 2.0, 5.0, 10.0, 20.0] {
+        let (mut last, mut v_last) = (FRAC_PI_2, 0.0);
+        for v in [1.0, 2.0, 5.0, 10.0, 20.0, 22.5, 24.0, 26.0, 28.0, 30.0] {
             let f = e.cfmv(v).unwrap();
             assert!(f.alpha_crit_rad < FRAC_PI_2 - (e.drag(v) / e.weight()).atan(), "V = {v}");
             assert!(f.alpha_crit_rad < last, "V = {v}");
+            // The branch continuing from hover: no jump to the low-α root or the ω → 0 windmill
+            // solution at high speed (0.76 rad and 693 W at 30 m/s).
+            assert!((last - f.alpha_crit_rad) / (v - v_last) < 0.06 && f.point.elec_power_w < 1000.0, "V = {v}: {f:?}");
+            v_last = v;
             last = f.alpha_crit_rad;
             // The flight point satisfies both CFMV balances.
             let p = f.point;

@@ -23,7 +23,7 @@ use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
 
 use crate::registry::ModelError;
-use rotor::{N_RADIAL, ROTOR_STATES, RotorAero, RotorFrame};
+use rotor::{ROTOR_STATES, RotorAero, RotorFrame};
 
 /// Number of rotors.
 pub const N_ROTORS: usize = 4;
@@ -460,11 +460,12 @@ impl Evtol {
             x[0] = b0;
             x[6] = l0;
             let loads = rotor::evaluate(&self.aero, &frame, &zero, &zero, omega, theta, &x);
-            // Inflow and coning follow their own equations exactly; collective by a secant-free
-            // Newton on the thrust slope dT/dθ estimated by a forward difference.
+            // Coning and inflow by fixed-point updates of their own equations (ν²Ω²β0 balances
+            // the flap moment; λ0 relaxes to momentum theory √(C_T/2)); collective by Newton
+            // on the thrust slope dT/dθ from a forward difference.
             let ct_now = loads.thrust / (self.rho * self.aero.area() * tip * tip);
             let vt_target = (ct_now / 2.0).max(0.0).sqrt();
-            b0 = loads.xdot[3] / (self.aero.nu * self.aero.nu * omega * omega) + b0;
+            b0 += loads.xdot[3] / (self.aero.nu * self.aero.nu * omega * omega);
             l0 = 0.5 * (l0 + vt_target);
             let loads_p = rotor::evaluate(&self.aero, &frame, &zero, &zero, omega, theta + 1e-4, &x);
             let slope = (loads_p.thrust - loads.thrust) / 1e-4;
@@ -1043,9 +1044,6 @@ impl Vehicle for EvtolSim {
         }
     }
 }
-
-#[allow(dead_code)]
-const _: () = assert!(N_RADIAL == 6);
 
 #[cfg(test)]
 mod tests;

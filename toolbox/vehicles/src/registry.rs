@@ -210,24 +210,26 @@ pub struct LinearModel {
 /// Low-gain attitude/velocity hold wrapped around the bare airframe during a sweep.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct StabilizerSettings {
-    /// Attitude-loop natural frequency, roll and pitch (rad/s) (default: 1.0).
+    /// Attitude-loop natural frequency, roll and pitch (rad/s) (default: 3.0: with this vehicle's
+    /// control power a 1° θ1s sweep at ω_min then moves the attitude by about 7°).
     pub attitude_omega: f64,
-    /// Heading-loop natural frequency (rad/s) (default: 0.4).
+    /// Heading-loop natural frequency (rad/s) (default: 1.0).
     pub heading_omega: f64,
     /// Damping ratio of the attitude and heading loops (-) (default: 0.7).
     pub damping: f64,
-    /// Attitude command per unit horizontal velocity (rad per m/s) (default: 0.02).
+    /// Attitude command per unit horizontal velocity (rad per m/s) (default: 0.05, a velocity
+    /// loop near g·0.05 ≈ 0.5 rad/s).
     pub velocity_gain: f64,
     /// Vertical-velocity feedback, as a closed-loop heave pole (rad/s) added to the bare
-    /// airframe's (default: 0.3).
+    /// airframe's (default: 0.5).
     pub heave_gain: f64,
-    /// Height feedback (1/s²) (default: 0.01).
+    /// Height feedback (1/s²) (default: 0.05).
     pub height_gain: f64,
 }
 
 impl Default for StabilizerSettings {
     fn default() -> Self {
-        Self { attitude_omega: 1.0, heading_omega: 0.4, damping: 0.7, velocity_gain: 0.02, heave_gain: 0.3, height_gain: 0.01 }
+        Self { attitude_omega: 3.0, heading_omega: 1.0, damping: 0.7, velocity_gain: 0.05, heave_gain: 0.5, height_gain: 0.05 }
     }
 }
 

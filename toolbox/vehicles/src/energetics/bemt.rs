@@ -34,6 +34,9 @@
 //! axial speed and low ω) momentum theory has no root; the annulus takes `V_i = 0` and is counted
 //! in [`RotorLoads::windmill_annuli`] (digest §4.5 [A]).
 
+// `!(x > 0.0)` is meant: it is true for NaN too, which must take the failure branch.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+
 use super::model::{RotorParams, SectionModel};
 use super::roots::brent;
 use super::{EnergeticsError, Settings, Status};
@@ -238,7 +241,7 @@ impl Bemt {
             if df < 0.0 && (xn - x).abs() <= tol * x.abs() {
                 return InflowSolution { vi: xn, iterations: it, status: Status::Converged, windmill: false };
             }
-            if !(xn > lo && xn < hi) || !(df < 0.0) {
+            if !(xn > lo && xn < hi && df < 0.0) {
                 xn = if hi.is_finite() { 0.5 * (lo + hi) } else { 2.0 * x };
             }
             let step = (xn - x).abs();
@@ -369,12 +372,29 @@ impl Bemt {
         omega_max: f64,
         vi: &mut [f64],
     ) -> Result<ThrustSolution, EnergeticsError> {
-        let mut omega = match omega0 {
+        let omega = match omega0 {
             Some(w) if w > 0.0 && w.is_finite() => w,
             _ => self.omega_guess(v, alpha, required(0.0).0),
         }
         .min(omega_max);
-        let (mut lo, mut hi) = (0.0_f64, f64::INFINITY);
+        // Below the zero-lift advance `ω λ/2π = V cos α` every section windmills; at high edgewise
+        // speed the in-plane flow alone can then make a spurious positive thrust at ω → 0 (no
+        // momentum root, enormous torque). The propeller branch lies above it: the bracket starts
+        // at 0.9 of that speed, which the iterates never go below.
+        let floor = 0.9 * 2.0 * PI * v * alpha.cos() / self.pitch_length;
+        if floor >= omega_max {
+            let loads = self.loads(v, alpha, omega_max, vi);
+            let t_req = required(loads.h_force).0;
+            return Err(EnergeticsError::ThrustBeyondRotor {
+                v_m_s: v,
+                alpha_rad: alpha,
+                required_n: t_req,
+                available_n: loads.thrust,
+                omega_max_rad_s: omega_max,
+            });
+        }
+        let mut omega = omega.max(1.05 * floor).min(omega_max);
+        let (mut lo, mut hi) = (floor, f64::INFINITY);
         let mut last = None;
         for it in 1..=self.settings.omega_max_iter {
             let loads = self.loads(v, alpha, omega, vi);
@@ -406,7 +426,7 @@ impl Bemt {
                 hi = omega;
             }
             let mut next = omega - delta / ddelta;
-            if !(next > lo && next < hi) || !(ddelta < 0.0) {
+            if !(next > lo && next < hi && ddelta < 0.0) {
                 next = if hi.is_finite() { 0.5 * (lo + hi) } else { 2.0 * omega };
             }
             next = next.min(omega_max);

@@ -231,7 +231,7 @@ impl Model {
         )?;
         check(r.radial_elements >= 1, "rotor.radial_elements", "at least 1", r.radial_elements)?;
         check(
-            r.azimuth_elements >= 2 && r.azimuth_elements % 2 == 0,
+            r.azimuth_elements >= 2 && r.azimuth_elements.is_multiple_of(2),
             "rotor.azimuth_elements",
             "an even number ≥ 2 (the midpoint grid must be symmetric about the advancing side)",
             r.azimuth_elements,

@@ -281,7 +281,7 @@ impl Stabilizer {
     /// A stabiliser about `trim` (hover or slow flight).
     pub fn new(model: &Evtol, trim: &TrimPoint, settings: StabilizerSettings) -> Result<Self, ModelError> {
         let cp = control_power(model, trim)?;
-        if cp.iter().any(|c| !(c.abs() > 1e-9)) {
+        if cp.iter().any(|c| c.is_nan() || c.abs() <= 1e-9) {
             return Err(ModelError::Infeasible(format!("stabiliser: no control power in some axis (Z, L, M, N per input = {cp:?})")));
         }
         let x = &trim.x;

@@ -48,7 +48,7 @@
 //! `M λ' + V L⁻¹ λ = C` (′ = d/dψ) with M = diag(8/3π, 16/45π, 16/45π), V = diag(V_T, V_m, V_m),
 //! V_T = √(μ² + λ_tot²) and V_m = (μ² + λ_tot(λ_tot + λ0))/V_T (λ_tot = λ0 + λ_climb), and the
 //! wake-skew matrix L(χ) with the off-diagonal λ0–λ1 coupling (15π/64) tan(χ/2) along the
-//! in-plane flow direction. Loading C = (C_T, C_c, C_s) is taken from the same blade elements: the
+//! in-plane flow direction (signs as in Peters' form, see `evaluate`). Loading C = (C_T, C_c, C_s) is taken from the same blade elements: the
 //! thrust coefficient and the first-harmonic moments of the normal force, signed so that more
 //! lift where cos ψ > 0 produces more inflow there.
 
@@ -339,10 +339,15 @@ pub fn evaluate(
     let k = 15.0 * PI / 64.0 * (0.5 * chi).tan();
     let a_par = 4.0 * cos_chi / (1.0 + cos_chi);
     let a_perp = 4.0 / (1.0 + cos_chi);
+    // Peters' L has +15π/64·tan(χ/2) in both off-diagonal corners with λ1c paired with the
+    // pitching moment C_M = −C_c; in the C_c convention used here that makes the first row's
+    // coupling negative. The resulting block [[1/2, −k], [k, a]] has a positive determinant at
+    // every skew angle, so the inflow modes stay stable in edgewise flight (a symmetric +k, +k
+    // block loses definiteness beyond χ ≈ 77° and the inflow diverges).
     let l_mat = Matrix3::new(
         0.5,
-        k * d1,
-        k * ds,
+        -k * d1,
+        -k * ds,
         k * d1,
         a_par * d1 * d1 + a_perp * (1.0 - d1 * d1),
         (a_par - a_perp) * d1 * ds,

@@ -97,9 +97,14 @@ fn vrpm_motor_poles_near_one_over_tau() {
 
 #[test]
 fn cant_raises_yaw_control_power_per_eq_13() {
-    let (_, b0) = eight(&load("nasa-quad-vp.toml"));
+    let (a0, b0) = eight(&load("nasa-quad-vp.toml"));
     let canted = from_text(&text("nasa-quad-vp.toml").replace("cant_deg = 0.0", "cant_deg = 15.0")).unwrap();
-    let (_, b15) = eight(&canted);
+    let (a15, b15) = eight(&canted);
+    // The paper's side effects: upwash on the front rotors raises |M_u|; |L_v| falls (here it
+    // changes sign: the roll subsidence becomes a divergence); control sensitivity drops.
+    assert!(a15[(4, 0)] > 2.0 * a0[(4, 0)], "M_u {} → {}", a0[(4, 0)], a15[(4, 0)]);
+    assert!(a15[(3, 1)] > a0[(3, 1)], "L_v {} → {}", a0[(3, 1)], a15[(3, 1)]);
+    assert!(b15[(3, 1)].abs() < b0[(3, 1)].abs());
     let (n0, n15) = (b0[(5, 3)], b15[(5, 3)]);
     // Eq. 13: N = N_rotors (∂Q/∂θ0d cos γ + l ∂T/∂θ0d sin γ) / I_zz; the thrust term dominates.
     let m = load("nasa-quad-vp.toml");
@@ -294,4 +299,21 @@ fn default_step_agrees_with_a_quarter_step() {
     let peak = fine.iter().fold(0.0f64, |a, v| a.max(v.abs()));
     let worst = coarse.iter().zip(&fine).fold(0.0f64, |a, (c, f)| a.max((c - f).abs()));
     assert!(worst < 1e-3 * peak, "largest difference {worst:e} rad/s of a {peak:e} rad/s response");
+}
+
+#[test]
+fn stabilised_one_degree_sweeps_complete_in_all_four_axes() {
+    let m = load("nasa-quad-vp.toml");
+    let t = m.trim(&TrimRequest::default()).unwrap();
+    let sweep = LogSweep { repeats: 1, ..LogSweep::new(0.3, 20.0, deg(1.0)) };
+    for input in ["theta0", "theta1s", "theta1c", "theta0d"] {
+        let f = fly_excitation(&m, &t, input, &sweep, Some(StabilizerSettings::default()), None).unwrap();
+        assert!(f.stop.is_finished(), "{input}: {}", f.stop);
+        let phi = f.log.data("phi").unwrap().iter().fold(0.0f64, |a, v| a.max(v.abs()));
+        assert!(phi < deg(15.0), "{input}: roll reached {} deg", phi.to_degrees());
+    }
+    let vrpm = load("nasa-quad-vrpm.toml");
+    let tv = vrpm.trim(&TrimRequest::default()).unwrap();
+    let f = fly_excitation(&vrpm, &tv, "V1s", &LogSweep { repeats: 1, ..LogSweep::new(0.5, 20.0, 2.0) }, Some(StabilizerSettings::default()), None).unwrap();
+    assert!(f.stop.is_finished(), "VRPM V1s: {}", f.stop);
 }
