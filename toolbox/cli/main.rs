@@ -20,7 +20,7 @@ use std::process::ExitCode;
 /// Frequency-domain system identification, handling-qualities analysis and vehicle simulation
 /// for flight control, in one reproducible binary.
 #[derive(Parser)]
-#[command(name = "idtool", version, about, long_about = None)]
+#[command(name = "idtool", version, about, long_about = None, term_width = 0)]
 struct Cli {
     #[command(subcommand)]
     command: Command,

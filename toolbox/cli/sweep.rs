@@ -28,7 +28,7 @@ pub struct Args {
     /// Sweep amplitude, in `--unit`.
     #[arg(long)]
     pub amplitude: f64,
-    /// Unit of the amplitude: deg, rad or V.
+    /// Unit of the amplitude: deg or rad for blade pitch, otherwise the input's own SI unit (V, N, N*m).
     #[arg(long, default_value = "deg")]
     pub unit: String,
     /// Lowest frequency (rad/s); one record is 5·2π/wmin long.
