@@ -37,7 +37,8 @@ pub fn read_text(path: &Path) -> anyhow::Result<String> {
 pub fn read_toml<T: serde::de::DeserializeOwned>(path: &Path) -> anyhow::Result<T> {
     let text = read_text(path)?;
     toml::from_str(&text).map_err(|e| {
-        let line = e.span().map(|s| text[..s.start].lines().count().max(1));
+        // Count newlines: a span at the start of a line (an unknown key) is on that line.
+        let line = e.span().map(|s| text[..s.start].matches('\n').count() + 1);
         let msg = e.message().replace('\n', " ");
         match line {
             Some(l) => input(format!("{}:{l}: {msg}", path.display())),
@@ -63,9 +64,18 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> anyhow::Result<()> {
     })
 }
 
-/// Prints one JSON value to stdout, pretty.
+/// Prints one JSON value to stdout, pretty. A closed pipe (`idtool … --json | head`) is not an
+/// error: the reader has seen all it wanted, so the rest is dropped quietly instead of panicking
+/// the way `println!` does. Every command prints its JSON last, so nothing else is lost.
 pub fn print_json(value: &serde_json::Value) {
-    println!("{}", serde_json::to_string_pretty(value).expect("JSON values always serialise"));
+    use std::io::Write;
+    let text = serde_json::to_string_pretty(value).expect("JSON values always serialise");
+    let mut out = std::io::stdout().lock();
+    match writeln!(out, "{text}").and_then(|()| out.flush()) {
+        Ok(()) => {}
+        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => {}
+        Err(e) => panic!("failed printing to stdout: {e}"),
+    }
 }
 
 /// A progress bar on stderr for `len` steps; hidden automatically when stderr is not a terminal.

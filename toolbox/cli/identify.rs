@@ -72,7 +72,7 @@
 use crate::common::{input, input_ctx, print_json, read_toml, write_atomic};
 use idtool_ident::case::{self, Case, CaseOptions, CaseResult, FrequencySpec, LoesCase, RecordSpec, ResponseSpec};
 use idtool_ident::derivid::transfer;
-use idtool_logs::{ExtractSettings, OpenOptions};
+use idtool_logs::{ExtractSettings, LogError, OpenOptions};
 use idtool_lti::{Complex64, Frd, Tf};
 use idtool_plot::{bode_svg, BodeTrace, Marks, TraceKind};
 use idtool_signal::TimeSeries;
@@ -142,7 +142,7 @@ pub fn resolve(case_dir: &Path, file: &str) -> anyhow::Result<PathBuf> {
 pub fn load_log(path: &Path, columns: Option<&[String]>, channels: &[&str]) -> anyhow::Result<TimeSeries> {
     let is_csv = path.extension().and_then(|e| e.to_str()).is_some_and(|e| e.eq_ignore_ascii_case("csv"));
     if is_csv {
-        let series = idtool_logs::read_csv(path, columns).map_err(input_ctx(path.display()))?;
+        let series = idtool_logs::read_csv(path, columns).map_err(log_input(path))?;
         series.validate().map_err(input_ctx(path.display()))?;
         for c in channels {
             series.channel(c).map_err(input_ctx(path.display()))?;
@@ -153,12 +153,21 @@ pub fn load_log(path: &Path, columns: Option<&[String]>, channels: &[&str]) -> a
         }
     }
     let options = OpenOptions { columns: columns.map(|c| c.to_vec()), ..OpenOptions::default() };
-    let log = idtool_logs::open_with(path, &options).map_err(input_ctx(path.display()))?;
-    let ex = log.extract(channels, &ExtractSettings::default()).map_err(input_ctx(path.display()))?;
+    let log = idtool_logs::open_with(path, &options).map_err(log_input(path))?;
+    let ex = log.extract(channels, &ExtractSettings::default()).map_err(log_input(path))?;
     for w in &ex.warnings {
         eprintln!("idtool: {}: {w}", path.display());
     }
     ex.segments.into_iter().next().ok_or_else(|| input(format!("{}: no samples for {}", path.display(), channels.join(", "))))
+}
+
+/// Turns a log error into bad input. Most of its messages already start with the file name; only
+/// the settings and series errors, which know no file, get it prefixed.
+fn log_input(path: &Path) -> impl FnOnce(LogError) -> anyhow::Error + '_ {
+    move |e| match e {
+        LogError::Settings(_) | LogError::Series(_) => input(format!("{}: {e}", path.display())),
+        _ => input(e.to_string()),
+    }
 }
 
 /// Reads a case file and loads its records (paths relative to the case file).

@@ -1,14 +1,15 @@
 //! `idtool simulate`: flies a vehicle model from trim with inputs read from a CSV file and writes
-//! the log. The input file has a time column `t` (s) and one column per mixer input (`theta0`,
-//! `theta1s`, `theta1c`, `theta0d` or `V0` … `V0d`), optionally a `# units: t=s, theta1s=deg`
-//! first line (deg is converted to rad); inputs the file lacks stay at trim. Values are
-//! perturbations about trim unless `--absolute` is given; between samples they are interpolated
-//! linearly.
+//! the log. The input file has a time column `t` (s; or `time`) and one column per mixer input
+//! (`theta0`, `theta1s`, `theta1c`, `theta0d` or `V0` … `V0d`), optionally a
+//! `# units: t=s, theta1s=deg` first line (deg is converted to rad); inputs the file lacks stay at
+//! trim. Values are perturbations about trim unless `--absolute` is given; between samples they
+//! are interpolated linearly.
 
-use crate::common::{input, num, print_json, progress, read_text, write_atomic};
+use crate::common::{input, num, print_json, progress, write_atomic};
 use crate::trim::{load_model, trim_model};
+use idtool_signal::TimeSeries;
 use idtool_vehicles::registry::{FlightPlan, StabilizerSettings};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 /// Arguments of `idtool simulate`.
 #[derive(clap::Args)]
@@ -37,72 +38,22 @@ pub struct Args {
     pub json: bool,
 }
 
-/// A numeric CSV: `(names, units, columns)`; the first column must be `t`.
-fn read_inputs(path: &std::path::Path) -> anyhow::Result<(Vec<String>, Vec<String>, Vec<Vec<f64>>)> {
-    let text = read_text(path)?;
-    let bad = |line: usize, msg: String| input(format!("{}:{line}: {msg}", path.display()));
-    let mut units_line: Option<String> = None;
-    let mut header: Option<Vec<String>> = None;
-    let mut cols: Vec<Vec<f64>> = Vec::new();
-    for (i, raw) in text.lines().enumerate() {
-        let line = raw.trim();
-        if line.is_empty() {
-            continue;
-        }
-        if let Some(rest) = line.strip_prefix('#') {
-            if let Some(u) = rest.trim().strip_prefix("units:") {
-                units_line = Some(u.to_string());
-            }
-            continue;
-        }
-        let fields: Vec<&str> = line.split(',').map(|f| f.trim().trim_matches('"')).collect();
-        match &header {
-            None => {
-                if fields.first() != Some(&"t") {
-                    return Err(bad(i + 1, format!("the first column must be 't' (s), found '{}'", fields[0])));
-                }
-                cols = vec![Vec::new(); fields.len()];
-                header = Some(fields.iter().map(|s| s.to_string()).collect());
-            }
-            Some(h) => {
-                if fields.len() != h.len() {
-                    return Err(bad(i + 1, format!("{} fields, the header has {}", fields.len(), h.len())));
-                }
-                for (j, f) in fields.iter().enumerate() {
-                    let v: f64 = f.parse().map_err(|_| bad(i + 1, format!("column '{}': '{f}' is not a number", h[j])))?;
-                    if !v.is_finite() {
-                        return Err(bad(i + 1, format!("column '{}': value is not finite", h[j])));
-                    }
-                    cols[j].push(v);
-                }
-            }
-        }
-    }
-    let names = header.ok_or_else(|| input(format!("{}: no header row", path.display())))?;
-    let mut units = vec![String::new(); names.len()];
-    if let Some(u) = units_line {
-        for item in u.split(',') {
-            if let Some((n, unit)) = item.split_once('=') {
-                if let Some(j) = names.iter().position(|x| x == n.trim()) {
-                    units[j] = unit.trim().to_string();
-                }
-            }
-        }
-    }
-    if cols[0].len() < 2 {
+/// The input CSV as a time series: time column `t` (or `time`), one channel per mixer input with
+/// its unit from the `# units:` line. The messages of [`idtool_logs::read_csv`] already name the
+/// file, the line and the column.
+fn read_inputs(path: &Path) -> anyhow::Result<TimeSeries> {
+    let series = idtool_logs::read_csv(path, None).map_err(|e| input(e.to_string()))?;
+    if series.len() < 2 {
         return Err(input(format!("{}: needs at least two rows of data", path.display())));
     }
-    if cols[0].windows(2).any(|w| w[1] <= w[0]) {
-        return Err(input(format!("{}: column 't' must be strictly increasing", path.display())));
-    }
-    Ok((names, units, cols))
+    Ok(series)
 }
 
 /// Runs `idtool simulate`.
 pub fn run(args: Args) -> anyhow::Result<()> {
     let model = load_model(&args.model)?;
     let aircraft = model.aircraft();
-    let (names, units, cols) = read_inputs(&args.input_file)?;
+    let inputs = read_inputs(&args.input_file)?;
     let point = trim_model(&model, &args.model, 0.0)?;
     let known = aircraft.excitation_inputs();
     // Trim inputs of the flown vehicle, in the order of `known`, to turn absolute values into
@@ -111,21 +62,21 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         let v = point.value(n).unwrap_or(0.0);
         if u == "rad" { v.to_radians() } else { v }
     }).collect();
-    let t0 = cols[0][0];
-    let time: Vec<f64> = cols[0].iter().map(|t| t - t0).collect();
+    let t0 = inputs.time[0];
+    let time: Vec<f64> = inputs.time.iter().map(|t| t - t0).collect();
     let mut excitation = Vec::new();
-    for j in 1..names.len() {
-        let (k, (_, si)) = known.iter().enumerate().find(|(_, (n, _))| *n == names[j]).ok_or_else(|| {
-            input(format!("{}: column '{}' is not an input of {} ({})", args.input_file.display(), names[j], aircraft.name(), known.iter().map(|(n, _)| n.as_str()).collect::<Vec<_>>().join(", ")))
+    for channel in &inputs.channels {
+        let (k, (_, si)) = known.iter().enumerate().find(|(_, (n, _))| *n == channel.name).ok_or_else(|| {
+            input(format!("{}: column '{}' is not an input of {} ({})", args.input_file.display(), channel.name, aircraft.name(), known.iter().map(|(n, _)| n.as_str()).collect::<Vec<_>>().join(", ")))
         })?;
-        let scale = match (units[j].as_str(), si.as_str()) {
+        let scale = match (channel.unit.as_str(), si.as_str()) {
             ("deg", "rad") => std::f64::consts::PI / 180.0,
             ("", _) => 1.0,
             (a, b) if a == b => 1.0,
-            (a, b) => return Err(input(format!("{}: column '{}' is in '{a}', expected {b} (or deg for angles)", args.input_file.display(), names[j]))),
+            (a, b) => return Err(input(format!("{}: column '{}' is in '{a}', expected {b} (or deg for angles)", args.input_file.display(), channel.name))),
         };
         let offset = if args.absolute { trim_u[k] } else { 0.0 };
-        excitation.push((names[j].clone(), cols[j].iter().map(|v| v * scale - offset).collect()));
+        excitation.push((channel.name.clone(), channel.data.iter().map(|v| v * scale - offset).collect()));
     }
     let duration = args.duration.unwrap_or(*time.last().unwrap());
     if !(duration > 0.0 && duration.is_finite()) {

@@ -3,13 +3,13 @@
 //! stabiliser), as the [`Aircraft`] trait.
 //!
 //! Adding a vehicle is adding a variant: one arm in [`ModelFile`] (its file schema, with
-//! `deny_unknown_fields`), one in [`Model`], an `impl Aircraft` for the resolved model, and one
-//! line in [`Model::aircraft`]. The commands (`idtool trim | linearize | sweep | simulate`) only
+//! `deny_unknown_fields`) and in [`ModelFile::from_toml_str`], one in [`Model`], an
+//! `impl Aircraft` for the resolved model, and one line in [`Model::aircraft`]. The commands (`idtool trim | linearize | sweep | simulate`) only
 //! talk to `dyn Aircraft`.
 
 use idtool_lti::Ss;
 use idtool_signal::TimeSeries;
-use idtool_sim::{SimError, StopReason, TrimStatus};
+use idtool_sim::{InputSchedule, Interpolation, Method, SimError, SimSettings, StopReason, TrimStatus, Vehicle, simulate};
 use serde::Deserialize;
 
 use crate::evtol::{Evtol, EvtolFile};
@@ -67,9 +67,14 @@ pub enum ModelError {
     Sim(#[from] SimError),
 }
 
+/// `Ok` when `ok` holds and `value` is finite, else the [`ModelError::Field`] error naming `field`
+/// (dotted path), the value and what was `expected`: the range check of every model file.
+pub(crate) fn check(field: &str, value: f64, ok: bool, expected: &str) -> Result<(), ModelError> {
+    if ok && value.is_finite() { Ok(()) } else { Err(ModelError::Field { field: field.into(), value, expected: expected.into() }) }
+}
+
 /// A model file as written, dispatched on its `kind` key.
-#[derive(Debug, Clone, Deserialize)]
-#[serde(tag = "kind", rename_all = "snake_case")]
+#[derive(Debug, Clone)]
 pub enum ModelFile {
     /// `kind = "evtol"`: the NASA quadcopter of the eVTOL paper ([`crate::evtol`]).
     Evtol(EvtolFile),
@@ -91,6 +96,34 @@ pub enum Model {
 }
 
 impl ModelFile {
+    /// Parses a model file's text. The `kind` key is read and removed first and the rest is
+    /// deserialised straight into that kind's schema: an internally tagged enum would buffer the
+    /// document and lose the place of an error, so an unknown field would report no line.
+    pub fn from_toml_str(text: &str) -> Result<ModelFile, ModelError> {
+        let parse_error = |e: toml::de::Error| {
+            let msg = e.message().replace('\n', " ");
+            ModelError::Parse(match e.span() {
+                Some(span) => format!("line {}: {msg}", line_of(text, span.start)),
+                None => msg,
+            })
+        };
+        let mut root = toml::de::DeTable::parse(text).map_err(parse_error)?;
+        let kind = root.get_mut().remove("kind").ok_or_else(|| {
+            ModelError::Parse("missing field `kind` (expected \"evtol\", \"wrfv\" or \"srfv\")".into())
+        })?;
+        let de = toml::de::Deserializer::from(root);
+        match kind.get_ref().as_str() {
+            Some("evtol") => EvtolFile::deserialize(de).map(ModelFile::Evtol).map_err(parse_error),
+            Some("wrfv") => WrfvFile::deserialize(de).map(ModelFile::Wrfv).map_err(parse_error),
+            Some("srfv") => SrfvFile::deserialize(de).map(ModelFile::Srfv).map_err(parse_error),
+            other => {
+                let found = other.map_or_else(|| format!("a value of type {}", kind.get_ref().type_str()), |k| format!("\"{k}\""));
+                let line = line_of(text, kind.span().start);
+                Err(ModelError::Parse(format!("line {line}: kind = {found}: expected \"evtol\", \"wrfv\" or \"srfv\"")))
+            }
+        }
+    }
+
     /// Checks the values and resolves the model.
     pub fn build(self) -> Result<Model, ModelError> {
         match self {
@@ -101,18 +134,17 @@ impl ModelFile {
     }
 }
 
+/// The 1-based line of byte `offset` in `text` (counting newlines, so that a span at the start
+/// of a line, such as an unknown key's, is on that line and not the one before).
+fn line_of(text: &str, offset: usize) -> usize {
+    text[..offset].matches('\n').count() + 1
+}
+
 impl Model {
     /// Parses and checks a model file's text (the CLI reads the file and reports the path).
+    /// Errors in the text say `line N: ...`.
     pub fn from_toml_str(text: &str) -> Result<Model, ModelError> {
-        let file: ModelFile = toml::from_str(text).map_err(|e| {
-            let line = e.span().map(|s| text[..s.start].lines().count().max(1));
-            let msg = e.message().replace('\n', " ");
-            ModelError::Parse(match line {
-                Some(l) => format!("line {l}: {msg}"),
-                None => msg,
-            })
-        })?;
-        file.build()
+        ModelFile::from_toml_str(text)?.build()
     }
 
     /// The model behind the common operations.
@@ -205,6 +237,40 @@ pub struct LinearModel {
     pub input_units: Vec<String>,
     /// Output units.
     pub output_units: Vec<String>,
+}
+
+impl LinearModel {
+    /// `ss` with the units of its states, inputs and outputs, looked up by name among `vehicle`'s
+    /// signals (empty when a name is not there).
+    pub(crate) fn with_units_of<V: Vehicle + ?Sized>(ss: Ss, vehicle: &V) -> LinearModel {
+        let unit_of = |name: &String| -> String {
+            let mut signals = vehicle.states().iter().chain(vehicle.inputs()).chain(vehicle.outputs());
+            signals.find(|s| s.name == *name).map(|s| s.unit.clone()).unwrap_or_default()
+        };
+        LinearModel {
+            state_units: ss.states.iter().map(unit_of).collect(),
+            input_units: ss.inputs.iter().map(unit_of).collect(),
+            output_units: ss.outputs.iter().map(unit_of).collect(),
+            ss,
+        }
+    }
+}
+
+/// Prepends the states as outputs (C = I, D = 0) to a linearisation's outputs: the perturbation
+/// models of every vehicle output their states first.
+pub(crate) fn with_state_outputs(ss: &Ss) -> Ss {
+    let (n, m, p) = (ss.nstates(), ss.ninputs(), ss.noutputs());
+    let mut c = nalgebra::DMatrix::zeros(n + p, n);
+    let mut d = nalgebra::DMatrix::zeros(n + p, m);
+    for i in 0..n {
+        c[(i, i)] = 1.0;
+    }
+    c.view_mut((n, 0), (p, n)).copy_from(&ss.c);
+    d.view_mut((n, 0), (p, m)).copy_from(&ss.d);
+    let outputs = ss.states.iter().chain(&ss.outputs).cloned().collect();
+    Ss::new(ss.a.clone(), ss.b.clone(), c, d)
+        .and_then(|s| s.with_names(ss.states.clone(), ss.inputs.clone(), outputs))
+        .expect("dimensions are consistent by construction")
 }
 
 /// Low-gain attitude/velocity hold wrapped around the bare airframe during a sweep.
@@ -307,4 +373,97 @@ pub fn fly_excitation(
         log_rate_hz: None,
     };
     aircraft.fly(trim, &plan, progress)
+}
+
+/// Flies `plan` on the nonlinear `vehicle` from state `x0`: the inputs are `u_trim` plus the
+/// plan's excitation (linearly interpolated) plus `feedback(x, fb)` (a stabiliser's output,
+/// written into a zeroed buffer; leave it untouched for none). RK4 at the plan's step, logged at
+/// the plan's rate, `defaults` ([`Aircraft::sim_defaults`]: step s, log rate Hz) otherwise. The log gets
+/// one `<input>_exc` column per input: the designed excitation alone, beside the mixer input that
+/// includes the feedback. Every vehicle's [`Aircraft::fly`] is this, with its own simulated model,
+/// start and stabiliser.
+#[allow(clippy::too_many_arguments)] // each is a different piece of one flight; a struct would only rename them
+pub(crate) fn fly_plan<V: Vehicle + ?Sized>(
+    vehicle: &V,
+    x0: &[f64],
+    u_trim: &[f64],
+    trim: &TrimPoint,
+    plan: &FlightPlan,
+    defaults: (f64, f64),
+    feedback: impl Fn(&[f64], &mut [f64]),
+    progress: Option<&mut dyn FnMut(f64)>,
+) -> Result<Flight, ModelError> {
+    let m = u_trim.len();
+    let names: Vec<&str> = vehicle.inputs().iter().map(|s| s.name.as_str()).collect();
+    if plan.time.len() < 2 {
+        return Err(ModelError::Infeasible("flight plan: the excitation needs at least two samples".into()));
+    }
+    let mut columns = vec![vec![0.0; plan.time.len()]; m];
+    for (name, values) in &plan.excitation {
+        let j = names.iter().position(|n| n == name).ok_or_else(|| ModelError::UnknownName {
+            kind: "input".into(),
+            name: name.clone(),
+            available: names.join(", "),
+        })?;
+        if values.len() != plan.time.len() {
+            return Err(ModelError::Infeasible(format!("flight plan: input '{name}' has {} samples for {} times", values.len(), plan.time.len())));
+        }
+        columns[j] = values.clone();
+    }
+    let mut schedule = InputSchedule::new(plan.time.clone(), columns.clone(), Interpolation::Linear)?;
+    let step = plan.step.unwrap_or(defaults.0);
+    let log_dt = 1.0 / plan.log_rate_hz.unwrap_or(defaults.1);
+    let settings = SimSettings { t_end: plan.duration, method: Method::Rk4 { step }, divergence_bound: 1e6, ..SimSettings::default() };
+    let mut exc = vec![0.0; m];
+    let mut fb = vec![0.0; m];
+    let mut inputs = |t: f64, x: &[f64], u: &mut [f64]| {
+        schedule.eval(t, &mut exc);
+        feedback(x, &mut fb);
+        for j in 0..m {
+            u[j] = u_trim[j] + exc[j] + fb[j];
+        }
+    };
+    let start = std::time::Instant::now();
+    let run = simulate(vehicle, x0, &mut inputs, &settings, log_dt, progress)?;
+    let wall_time = start.elapsed().as_secs_f64();
+    let mut log = run.log;
+    let mut designed = InputSchedule::new(plan.time.clone(), columns, Interpolation::Linear)?;
+    let mut cols = vec![Vec::with_capacity(log.len()); m];
+    for &t in &log.time {
+        designed.eval(t, &mut exc);
+        for j in 0..m {
+            cols[j].push(exc[j]);
+        }
+    }
+    for (j, col) in cols.into_iter().enumerate() {
+        log.push(&format!("{}_exc", names[j]), &vehicle.inputs()[j].unit, col).map_err(SimError::from)?;
+    }
+    Ok(Flight { log, stop: run.stop, trim: trim.clone(), step, wall_time })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn vp() -> String {
+        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../../models/nasa-quad-vp.toml")).unwrap()
+    }
+
+    #[test]
+    fn unknown_key_reports_its_line() {
+        let text = vp().replacen("taper = 0.75", "taper = 0.75\ntapper = 1.0", 1);
+        let line = text.lines().position(|l| l.starts_with("tapper")).unwrap() + 1;
+        let e = Model::from_toml_str(&text).unwrap_err().to_string();
+        assert!(e.starts_with(&format!("line {line}: unknown field `tapper`")), "{e}");
+    }
+
+    #[test]
+    fn unknown_or_missing_kind() {
+        let text = vp();
+        let line = text.lines().position(|l| l.starts_with("kind")).unwrap() + 1;
+        let e = Model::from_toml_str(&text.replacen("kind = \"evtol\"", "kind = \"zeppelin\"", 1)).unwrap_err().to_string();
+        assert!(e.starts_with(&format!("line {line}: kind = \"zeppelin\"")), "{e}");
+        let e = Model::from_toml_str(&text.replacen("kind = \"evtol\"", "", 1)).unwrap_err().to_string();
+        assert!(e.contains("missing field `kind`"), "{e}");
+    }
 }

@@ -28,7 +28,7 @@ use idtool_sim::{Event, Signal, Vehicle};
 use nalgebra::{Matrix3, Matrix4, Matrix6, Quaternion, UnitQuaternion, Vector3, Vector4, Vector6};
 use serde::{Deserialize, Serialize};
 
-use crate::registry::{Aircraft, Flight, FlightPlan, LinearModel, ModelError, NamedValue, Reduction, TrimPoint, TrimRequest};
+use crate::registry::{Aircraft, Flight, FlightPlan, LinearModel, ModelError, NamedValue, Reduction, TrimPoint, TrimRequest, check};
 
 #[cfg(test)]
 mod tests;
@@ -213,10 +213,6 @@ pub fn zyx(c: &Matrix3<f64>) -> [f64; 3] {
     [c[(1, 0)].atan2(c[(0, 0)]), (-c[(2, 0)]).clamp(-1.0, 1.0).asin(), c[(2, 1)].atan2(c[(2, 2)])]
 }
 
-fn check(field: &str, value: f64, ok: bool, expected: &str) -> Result<(), ModelError> {
-    if ok && value.is_finite() { Ok(()) } else { Err(ModelError::Field { field: field.into(), value, expected: expected.into() }) }
-}
-
 const OUTPUTS: [(&str, &str); 22] = [
     ("beta1", "rad"),
     ("beta2", "rad"),
@@ -269,15 +265,7 @@ impl Srfv {
         if t.thrust_n >= weight {
             return Err(ModelError::Field { field: "trim.thrust_n".into(), value: t.thrust_n, expected: format!("< the weight {weight:.3} N (the rest trim is on the ground)") });
         }
-        let (lr, kappa) = (r.arm_m, r.torque_coefficient / r.thrust_coefficient);
-        #[rustfmt::skip]
-        let mixer = Matrix4::new(
-            1.0, 1.0, 1.0, 1.0,
-            -lr, -lr, lr, lr,
-            lr, -lr, -lr, lr,
-            kappa, -kappa, kappa, -kappa,
-        );
-        let mixer_inv = mixer.try_inverse().ok_or_else(|| ModelError::Infeasible("rotor mixer is singular".into()))?;
+        let (mixer, mixer_inv) = crate::wrfv::rotor_mixer(r.arm_m, r.torque_coefficient / r.thrust_coefficient)?;
         let mut states = vec![Signal::new("x", "m"), Signal::new("y", "m")];
         for body in ["qNA", "qNB"] {
             for c in ["w", "x", "y", "z"] {
@@ -549,33 +537,14 @@ impl Aircraft for Srfv {
     }
     fn linearize(&self, trim: &TrimPoint, reduction: Reduction) -> Result<LinearModel, ModelError> {
         let lin = idtool_sim::linearize(self, &trim.x, &trim.u, &idtool_sim::LinearizeSettings::default())?;
-        let (n, m, p) = (lin.ss.nstates(), lin.ss.ninputs(), lin.ss.noutputs());
-        let mut c = nalgebra::DMatrix::zeros(n + p, n);
-        let mut d = nalgebra::DMatrix::zeros(n + p, m);
-        for i in 0..n {
-            c[(i, i)] = 1.0;
-        }
-        c.view_mut((n, 0), (p, n)).copy_from(&lin.ss.c);
-        d.view_mut((n, 0), (p, m)).copy_from(&lin.ss.d);
-        let outputs: Vec<String> = lin.ss.states.iter().chain(&lin.ss.outputs).cloned().collect();
-        let full = idtool_lti::Ss::new(lin.ss.a.clone(), lin.ss.b.clone(), c, d)
-            .and_then(|s| s.with_names(lin.ss.states.clone(), lin.ss.inputs.clone(), outputs))
-            .map_err(|e| ModelError::Infeasible(format!("linearisation: {e}")))?;
+        let full = crate::registry::with_state_outputs(&lin.ss);
         let states = match reduction {
             Reduction::Full => full.states.clone(),
             Reduction::Condensed | Reduction::EightState => condensed_states(self),
         };
         let outs: Vec<String> = states.iter().cloned().chain(self.outputs().iter().map(|s| s.name.clone())).collect();
         let ss = idtool_sim::select(&full, Some(&states), None, Some(&outs))?;
-        let unit_of = |name: &str| -> String {
-            self.states().iter().chain(self.inputs()).chain(self.outputs()).find(|s| s.name == name).map(|s| s.unit.clone()).unwrap_or_default()
-        };
-        Ok(LinearModel {
-            state_units: ss.states.iter().map(|s| unit_of(s)).collect(),
-            input_units: ss.inputs.iter().map(|s| unit_of(s)).collect(),
-            output_units: ss.outputs.iter().map(|s| unit_of(s)).collect(),
-            ss,
-        })
+        Ok(LinearModel::with_units_of(ss, self))
     }
     fn fly(&self, trim: &TrimPoint, plan: &FlightPlan, progress: Option<&mut dyn FnMut(f64)>) -> Result<Flight, ModelError> {
         if plan.stabilize.is_some() {
@@ -583,51 +552,7 @@ impl Aircraft for Srfv {
                 "the SRFV needs no stabiliser at rest (the hung quadrotor is a stable pendulum); fly without --stabilize".into(),
             ));
         }
-        let m = INPUTS.len();
-        if plan.time.len() < 2 {
-            return Err(ModelError::Infeasible("flight plan: the excitation needs at least two samples".into()));
-        }
-        let mut columns = vec![vec![0.0; plan.time.len()]; m];
-        for (name, values) in &plan.excitation {
-            let j = INPUTS.iter().position(|n| n == name).ok_or_else(|| ModelError::UnknownName {
-                kind: "input".into(),
-                name: name.clone(),
-                available: INPUTS.join(", "),
-            })?;
-            if values.len() != plan.time.len() {
-                return Err(ModelError::Infeasible(format!("flight plan: input '{name}' has {} samples for {} times", values.len(), plan.time.len())));
-            }
-            columns[j] = values.clone();
-        }
-        let mut schedule = idtool_sim::InputSchedule::new(plan.time.clone(), columns.clone(), idtool_sim::Interpolation::Linear)?;
-        let step = plan.step.unwrap_or(self.file.simulation.step_s);
-        let log_dt = 1.0 / plan.log_rate_hz.unwrap_or(self.file.simulation.log_rate_hz);
-        let settings = idtool_sim::SimSettings { t_end: plan.duration, method: idtool_sim::Method::Rk4 { step }, divergence_bound: 1e6, ..Default::default() };
-        let u_trim = trim.u.clone();
-        let mut exc = vec![0.0; m];
-        let mut inputs = |t: f64, _x: &[f64], u: &mut [f64]| {
-            schedule.eval(t, &mut exc);
-            for j in 0..m {
-                u[j] = u_trim[j] + exc[j];
-            }
-        };
-        let start = std::time::Instant::now();
-        let run = idtool_sim::simulate(self, &trim.x, &mut inputs, &settings, log_dt, progress)?;
-        let wall_time = start.elapsed().as_secs_f64();
-        let mut log = run.log;
-        let mut sched = idtool_sim::InputSchedule::new(plan.time.clone(), columns, idtool_sim::Interpolation::Linear)?;
-        let mut cols = vec![Vec::with_capacity(log.len()); m];
-        let mut e = vec![0.0; m];
-        for &t in &log.time {
-            sched.eval(t, &mut e);
-            for j in 0..m {
-                cols[j].push(e[j]);
-            }
-        }
-        for (j, col) in cols.into_iter().enumerate() {
-            log.push(&format!("{}_exc", INPUTS[j]), &self.inputs[j].unit, col).map_err(idtool_sim::SimError::from)?;
-        }
-        Ok(Flight { log, stop: run.stop, trim: trim.clone(), step, wall_time })
+        crate::registry::fly_plan(self, &trim.x, &trim.u, trim, plan, self.sim_defaults(), |_, _| {}, progress)
     }
     fn sim_defaults(&self) -> (f64, f64) {
         (self.file.simulation.step_s, self.file.simulation.log_rate_hz)

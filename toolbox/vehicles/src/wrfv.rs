@@ -41,7 +41,7 @@ use idtool_sim::{Event, Signal, Vehicle};
 use nalgebra::Matrix4;
 use serde::{Deserialize, Serialize};
 
-use crate::registry::ModelError;
+use crate::registry::{ModelError, check};
 
 mod analysis;
 #[cfg(test)]
@@ -306,12 +306,20 @@ pub struct Wrfv {
     outputs: Vec<Signal>,
 }
 
-fn check(field: &str, value: f64, ok: bool, expected: &str) -> Result<(), ModelError> {
-    if ok && value.is_finite() {
-        Ok(())
-    } else {
-        Err(ModelError::Field { field: field.into(), value, expected: expected.into() })
-    }
+/// The four-rotor mixer (4.20)–(4.22), [F_z, M_x, M_y, M_z]ᵀ = A T for rotors 1..4 at (−,−),
+/// (+,−), (+,+), (−,+) `arm_m` with torque-to-thrust ratio `kappa` = k_Q/k_T (m), and A⁻¹. The
+/// SRFV's quadrotor has the same layout and numbering.
+pub(crate) fn rotor_mixer(arm_m: f64, kappa: f64) -> Result<(Matrix4<f64>, Matrix4<f64>), ModelError> {
+    let lr = arm_m;
+    #[rustfmt::skip]
+    let mixer = Matrix4::new(
+        1.0, 1.0, 1.0, 1.0,
+        -lr, -lr, lr, lr,
+        lr, -lr, -lr, lr,
+        kappa, -kappa, kappa, -kappa,
+    );
+    let mixer_inv = mixer.try_inverse().ok_or_else(|| ModelError::Infeasible("rotor mixer is singular".into()))?;
+    Ok((mixer, mixer_inv))
 }
 
 /// Regularised sgn: tanh(z/ε).
@@ -418,15 +426,7 @@ impl Wrfv {
                 expected: format!("I_x > (m_B h)²/M_v = {:.4e} (I_x is about the axle, so it includes m_B h²)", (p.m_b * p.h).powi(2) / p.m_v()),
             });
         }
-        let (lr, kappa) = (r.arm_m, r.torque_coefficient / r.thrust_coefficient);
-        #[rustfmt::skip]
-        let mixer = Matrix4::new(
-            1.0, 1.0, 1.0, 1.0,
-            -lr, -lr, lr, lr,
-            lr, -lr, -lr, lr,
-            kappa, -kappa, kappa, -kappa,
-        );
-        let mixer_inv = mixer.try_inverse().ok_or_else(|| ModelError::Infeasible("rotor mixer is singular".into()))?;
+        let (mixer, mixer_inv) = rotor_mixer(r.arm_m, r.torque_coefficient / r.thrust_coefficient)?;
         let states = [
             ("x", "m"),
             ("y", "m"),

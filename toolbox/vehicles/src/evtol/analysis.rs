@@ -8,16 +8,16 @@
 //! problem: the body velocities are free and the earth-axes velocity is the target.
 
 use idtool_sim::{
-    InputSchedule, Interpolation, LinearizeSettings, Method, NewtonSettings, SimSettings, TrimProblem, Vehicle, condense,
-    linearize as sim_linearize, select, simulate, trim as sim_trim,
+    LinearizeSettings, NewtonSettings, TrimProblem, Vehicle, condense, linearize as sim_linearize, select, trim as sim_trim,
 };
-use nalgebra::{DMatrix, UnitQuaternion};
+use nalgebra::UnitQuaternion;
 use std::f64::consts::PI;
 
 use super::rotor::ROTOR_STATES;
 use super::{Control, Evtol, EvtolBare, EvtolSim, N_ROTORS, bare_index};
 use crate::registry::{
     Aircraft, Flight, FlightPlan, LinearModel, ModelError, NamedValue, Reduction, StabilizerSettings, TrimPoint, TrimRequest,
+    fly_plan, with_state_outputs,
 };
 
 const RIGID: [&str; 12] = ["u", "v", "w", "p", "q", "r", "phi", "theta", "psi", "x", "y", "z"];
@@ -185,11 +185,6 @@ pub fn linearize(model: &Evtol, trim: &TrimPoint, reduction: Reduction) -> Resul
     bare.ideal_governor = model.control == Control::VariablePitch && reduction != Reduction::Full;
     let lin = sim_linearize(&bare, &trim.x, &trim.u, &LinearizeSettings::default())?;
     let full = with_state_outputs(&lin.ss);
-    let unit_of = |name: &str| -> String {
-        bare.states().iter().chain(bare.inputs()).find(|s| s.name == name).map(|s| s.unit.clone()).unwrap_or_else(|| {
-            bare.outputs().iter().find(|s| s.name == name).map(|s| s.unit.clone()).unwrap_or_default()
-        })
-    };
     let rotor = rotor_state_names(&bare);
     let ss = match reduction {
         Reduction::Full => full,
@@ -216,28 +211,7 @@ pub fn linearize(model: &Evtol, trim: &TrimPoint, reduction: Reduction) -> Resul
             }
         }
     };
-    Ok(LinearModel {
-        state_units: ss.states.iter().map(|n| unit_of(n)).collect(),
-        input_units: ss.inputs.iter().map(|n| unit_of(n)).collect(),
-        output_units: ss.outputs.iter().map(|n| unit_of(n)).collect(),
-        ss,
-    })
-}
-
-/// Prepends the states as outputs (C = I, D = 0) to a linearisation's outputs.
-fn with_state_outputs(ss: &idtool_lti::Ss) -> idtool_lti::Ss {
-    let (n, m, p) = (ss.nstates(), ss.ninputs(), ss.noutputs());
-    let mut c = DMatrix::zeros(n + p, n);
-    let mut d = DMatrix::zeros(n + p, m);
-    for i in 0..n {
-        c[(i, i)] = 1.0;
-    }
-    c.view_mut((n, 0), (p, n)).copy_from(&ss.c);
-    d.view_mut((n, 0), (p, m)).copy_from(&ss.d);
-    let outputs = ss.states.iter().chain(&ss.outputs).cloned().collect();
-    idtool_lti::Ss::new(ss.a.clone(), ss.b.clone(), c, d)
-        .and_then(|s| s.with_names(ss.states.clone(), ss.inputs.clone(), outputs))
-        .expect("dimensions are consistent by construction")
+    Ok(LinearModel::with_units_of(ss, &bare))
 }
 
 /// Quasi-steady control power about `trim` in the axes of the mixer inputs of the flown vehicle:
@@ -289,7 +263,7 @@ impl Stabilizer {
     }
 
     /// Feedback (added to the mixer inputs) at simulation state `x` of [`EvtolSim`].
-    pub fn feedback(&self, x: &[f64], out: &mut [f64; 4]) {
+    pub fn feedback(&self, x: &[f64], out: &mut [f64]) {
         let s = &self.settings;
         let q = UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(x[6], x[7], x[8], x[9]));
         let (phi, theta, psi) = q.euler_angles();
@@ -310,79 +284,19 @@ impl Stabilizer {
     }
 }
 
-/// Flies `plan` from `trim` on the nonlinear model.
+/// Flies `plan` from `trim` on the nonlinear model ([`EvtolSim`]: rotor speeds and actuators
+/// included), with the [`Stabilizer`] when the plan asks for it.
 pub fn fly(model: &Evtol, trim: &TrimPoint, plan: &FlightPlan, progress: Option<&mut dyn FnMut(f64)>) -> Result<Flight, ModelError> {
     let sim = EvtolSim::new(model.clone());
     let x0 = sim.state_from_bare(&trim.x, &trim.u);
     let u_trim = sim.input_from_bare(&trim.u);
-    let m = u_trim.len();
-    let names: Vec<String> = sim.inputs().iter().map(|s| s.name.clone()).collect();
-    if plan.time.len() < 2 {
-        return Err(ModelError::Infeasible("flight plan: the excitation needs at least two samples".into()));
-    }
-    let mut columns = vec![vec![0.0; plan.time.len()]; m];
-    for (name, values) in &plan.excitation {
-        let j = names.iter().position(|n| n == name).ok_or_else(|| ModelError::UnknownName {
-            kind: "input".into(),
-            name: name.clone(),
-            available: names.join(", "),
-        })?;
-        if values.len() != plan.time.len() {
-            return Err(ModelError::Infeasible(format!("flight plan: input '{name}' has {} samples for {} times", values.len(), plan.time.len())));
-        }
-        columns[j] = values.clone();
-    }
-    let mut schedule = InputSchedule::new(plan.time.clone(), columns, Interpolation::Linear)?;
-    let stabilizer = match plan.stabilize {
-        Some(s) => Some(Stabilizer::new(model, trim, s)?),
-        None => None,
-    };
-    let (step_default, rate_default) = (model.file.simulation.step_s, model.file.simulation.log_rate_hz);
-    let step = plan.step.unwrap_or(step_default);
-    let log_dt = 1.0 / plan.log_rate_hz.unwrap_or(rate_default);
-    let settings = SimSettings {
-        t_start: 0.0,
-        t_end: plan.duration,
-        method: Method::Rk4 { step },
-        divergence_bound: 1e6,
-        ..SimSettings::default()
-    };
-    let mut exc = vec![0.0; m];
-    let mut fb = [0.0; 4];
-    let mut inputs = |t: f64, x: &[f64], u: &mut [f64]| {
-        schedule.eval(t, &mut exc);
+    let stabilizer = plan.stabilize.map(|s| Stabilizer::new(model, trim, s)).transpose()?;
+    let feedback = |x: &[f64], fb: &mut [f64]| {
         if let Some(st) = &stabilizer {
-            st.feedback(x, &mut fb);
-        }
-        for j in 0..m {
-            u[j] = u_trim[j] + exc[j] + fb[j];
+            st.feedback(x, fb);
         }
     };
-    let start = std::time::Instant::now();
-    let run = simulate(&sim, &x0, &mut inputs, &settings, log_dt, progress)?;
-    let wall_time = start.elapsed().as_secs_f64();
-    let mut log = run.log;
-    // The designed excitation alone, beside the mixer input that includes the feedback.
-    let mut sched = InputSchedule::new(
-        plan.time.clone(),
-        (0..m)
-            .map(|j| plan.excitation.iter().find(|(n, _)| *n == names[j]).map(|(_, v)| v.clone()).unwrap_or_else(|| vec![0.0; plan.time.len()]))
-            .collect(),
-        Interpolation::Linear,
-    )?;
-    let mut cols = vec![Vec::with_capacity(log.len()); m];
-    let mut e = vec![0.0; m];
-    for &t in &log.time {
-        sched.eval(t, &mut e);
-        for j in 0..m {
-            cols[j].push(e[j]);
-        }
-    }
-    for (j, col) in cols.into_iter().enumerate() {
-        let unit = sim.inputs()[j].unit.clone();
-        log.push(&format!("{}_exc", names[j]), &unit, col).map_err(idtool_sim::SimError::from)?;
-    }
-    Ok(Flight { log, stop: run.stop, trim: trim.clone(), step, wall_time })
+    fly_plan(&sim, &x0, &u_trim, trim, plan, model.sim_defaults(), feedback, progress)
 }
 
 impl Aircraft for Evtol {

@@ -19,15 +19,12 @@
 //! frequency and damping, M_z^S = −M_σ(α0)[(2ζω + a_σ) σ̇ + ω² (σ − σ0)], a_σ being the open-loop
 //! yaw-rate pole. Pitch and speed are open-loop stable and left alone.
 
-use idtool_sim::{
-    linearize as sim_linearize, select, simulate, trim as sim_trim, InputSchedule, Interpolation, LinearizeSettings, Method,
-    NewtonSettings, SimSettings, TrimProblem, Vehicle,
-};
-use nalgebra::DMatrix;
+use idtool_sim::{linearize as sim_linearize, select, trim as sim_trim, LinearizeSettings, NewtonSettings, TrimProblem, Vehicle};
 
-use super::{index, sgn_eps, Wrfv, INPUTS};
+use super::{index, sgn_eps, Wrfv};
 use crate::registry::{
-    Aircraft, Flight, FlightPlan, LinearModel, ModelError, NamedValue, Reduction, StabilizerSettings, TrimPoint, TrimRequest,
+    fly_plan, with_state_outputs, Aircraft, Flight, FlightPlan, LinearModel, ModelError, NamedValue, Reduction,
+    StabilizerSettings, TrimPoint, TrimRequest,
 };
 
 /// The minimal dynamic state of chapter 4, in the digest's order.
@@ -127,18 +124,7 @@ fn describe(model: &Wrfv, x: &[f64], u: &[f64], f_z_cf: f64, m_x_cf: f64) -> Vec
 /// Outputs are the states followed by the vehicle's outputs, less the quantised encoders.
 pub fn linearize(model: &Wrfv, trim: &TrimPoint, reduction: Reduction) -> Result<LinearModel, ModelError> {
     let lin = sim_linearize(model, &trim.x, &trim.u, &LinearizeSettings::default())?;
-    let (n, m, p) = (lin.ss.nstates(), lin.ss.ninputs(), lin.ss.noutputs());
-    let mut c = DMatrix::zeros(n + p, n);
-    let mut d = DMatrix::zeros(n + p, m);
-    for i in 0..n {
-        c[(i, i)] = 1.0;
-    }
-    c.view_mut((n, 0), (p, n)).copy_from(&lin.ss.c);
-    d.view_mut((n, 0), (p, m)).copy_from(&lin.ss.d);
-    let outputs: Vec<String> = lin.ss.states.iter().chain(&lin.ss.outputs).cloned().collect();
-    let full = idtool_lti::Ss::new(lin.ss.a.clone(), lin.ss.b.clone(), c, d)
-        .and_then(|s| s.with_names(lin.ss.states.clone(), lin.ss.inputs.clone(), outputs))
-        .map_err(|e| ModelError::Infeasible(format!("linearisation: {e}")))?;
+    let full = with_state_outputs(&lin.ss);
     let states: Vec<String> = match reduction {
         Reduction::Full => full.states.clone(),
         Reduction::Condensed | Reduction::EightState => MINIMAL.iter().map(|s| s.to_string()).collect(),
@@ -149,15 +135,7 @@ pub fn linearize(model: &Wrfv, trim: &TrimPoint, reduction: Reduction) -> Result
         .chain(model.outputs().iter().map(|s| s.name.clone()).filter(|n| !n.ends_with("_enc")))
         .collect();
     let ss = select(&full, Some(&states), None, Some(&outs))?;
-    let unit_of = |name: &str| -> String {
-        model.states().iter().chain(model.inputs()).chain(model.outputs()).find(|s| s.name == name).map(|s| s.unit.clone()).unwrap_or_default()
-    };
-    Ok(LinearModel {
-        state_units: ss.states.iter().map(|s| unit_of(s)).collect(),
-        input_units: ss.inputs.iter().map(|s| unit_of(s)).collect(),
-        output_units: ss.outputs.iter().map(|s| unit_of(s)).collect(),
-        ss,
-    })
+    Ok(LinearModel::with_units_of(ss, model))
 }
 
 /// Heading hold on the yaw moment M_z^S (see the module notes), realised in body axes as
@@ -197,71 +175,23 @@ impl WrfvStabilizer {
     }
 
     /// Feedback added to the body inputs [F_z, M_x, M_y, M_z] at state `x`.
-    pub fn feedback(&self, x: &[f64], out: &mut [f64; 4]) {
+    pub fn feedback(&self, x: &[f64], out: &mut [f64]) {
         let m_z_s = -self.k_rate * x[index::SIGMA_DOT] - self.k_heading * (x[index::SIGMA] - self.sigma0);
         let (sa, ca) = self.alpha0.sin_cos();
-        *out = [0.0, 0.0, m_z_s * sa, m_z_s * ca];
+        out.copy_from_slice(&[0.0, 0.0, m_z_s * sa, m_z_s * ca]);
     }
 }
 
-/// Flies `plan` from `trim` on the nonlinear model (RK4 at the plan's or the file's step).
+/// Flies `plan` from `trim` on the nonlinear model (RK4 at the plan's or the file's step), with
+/// the [`WrfvStabilizer`] when the plan asks for it.
 pub fn fly(model: &Wrfv, trim: &TrimPoint, plan: &FlightPlan, progress: Option<&mut dyn FnMut(f64)>) -> Result<Flight, ModelError> {
-    let m = INPUTS.len();
-    if plan.time.len() < 2 {
-        return Err(ModelError::Infeasible("flight plan: the excitation needs at least two samples".into()));
-    }
-    let names: Vec<String> = INPUTS.iter().map(|s| s.to_string()).collect();
-    let mut columns = vec![vec![0.0; plan.time.len()]; m];
-    for (name, values) in &plan.excitation {
-        let j = names.iter().position(|n| n == name).ok_or_else(|| ModelError::UnknownName {
-            kind: "input".into(),
-            name: name.clone(),
-            available: names.join(", "),
-        })?;
-        if values.len() != plan.time.len() {
-            return Err(ModelError::Infeasible(format!("flight plan: input '{name}' has {} samples for {} times", values.len(), plan.time.len())));
-        }
-        columns[j] = values.clone();
-    }
-    let exc_columns = columns.clone();
-    let mut schedule = InputSchedule::new(plan.time.clone(), columns, Interpolation::Linear)?;
-    let stabilizer = match plan.stabilize {
-        Some(s) => Some(WrfvStabilizer::new(model, trim, s)?),
-        None => None,
-    };
-    let step = plan.step.unwrap_or(model.file.simulation.step_s);
-    let log_dt = 1.0 / plan.log_rate_hz.unwrap_or(model.file.simulation.log_rate_hz);
-    let settings = SimSettings { t_end: plan.duration, method: Method::Rk4 { step }, divergence_bound: 1e6, ..SimSettings::default() };
-    let u_trim = trim.u.clone();
-    let mut exc = vec![0.0; m];
-    let mut fb = [0.0; 4];
-    let mut inputs = |t: f64, x: &[f64], u: &mut [f64]| {
-        schedule.eval(t, &mut exc);
+    let stabilizer = plan.stabilize.map(|s| WrfvStabilizer::new(model, trim, s)).transpose()?;
+    let feedback = |x: &[f64], fb: &mut [f64]| {
         if let Some(st) = &stabilizer {
-            st.feedback(x, &mut fb);
-        }
-        for j in 0..m {
-            u[j] = u_trim[j] + exc[j] + fb[j];
+            st.feedback(x, fb);
         }
     };
-    let start = std::time::Instant::now();
-    let run = simulate(model, &trim.x, &mut inputs, &settings, log_dt, progress)?;
-    let wall_time = start.elapsed().as_secs_f64();
-    let mut log = run.log;
-    let mut sched = InputSchedule::new(plan.time.clone(), exc_columns, Interpolation::Linear)?;
-    let mut cols = vec![Vec::with_capacity(log.len()); m];
-    let mut e = vec![0.0; m];
-    for &t in &log.time {
-        sched.eval(t, &mut e);
-        for j in 0..m {
-            cols[j].push(e[j]);
-        }
-    }
-    for (j, col) in cols.into_iter().enumerate() {
-        let unit = model.inputs()[j].unit.clone();
-        log.push(&format!("{}_exc", names[j]), &unit, col).map_err(idtool_sim::SimError::from)?;
-    }
-    Ok(Flight { log, stop: run.stop, trim: trim.clone(), step, wall_time })
+    fly_plan(model, &trim.x, &trim.u, trim, plan, model.sim_defaults(), feedback, progress)
 }
 
 impl Aircraft for Wrfv {
