@@ -1,1 +1,67 @@
-//! End-to-end tests (being written).
+//! End-to-end test of `idtool demo`: the whole chain on the nonlinear eVTOL, held to the paper's
+//! acceptance figures and CIFER's guidelines (heave LOES J ≤ 20, J_ave ≤ 100, every free
+//! parameter's Cramér–Rao bound ≤ 20 % and insensitivity ≤ 10 %, verification J_RMS < 2 and
+//! TIC < 0.25 in all four axes), and checked for a complete report.
+
+use crate::util::idtool;
+use serde_json::Value;
+
+#[test]
+fn demo_meets_the_paper_and_cifer_guidelines() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = idtool().args(["demo", "--json", "-o"]).arg(dir.path()).output().unwrap();
+    assert!(out.status.success(), "demo failed: {}", String::from_utf8_lossy(&out.stderr));
+    let summary: Value = serde_json::from_slice(&out.stdout).expect("demo --json prints one JSON object");
+
+    let heave = &summary["loes"][0];
+    let j = heave["cost_j"].as_f64().unwrap();
+    assert!(j <= 20.0, "heave LOES J = {j} (paper 14.28)");
+    // w/θ0 = Z_θ0 e^(−τs)/(s − Z_w): the heave pole lies where the perturbation model puts it.
+    let zw = -heave["den"][1].as_f64().unwrap();
+    assert!((-0.6..=-0.15).contains(&zw), "heave pole {zw}");
+
+    let j_ave = summary["j_ave"].as_f64().unwrap();
+    assert!(j_ave <= 100.0, "J_ave = {j_ave}");
+    for row in summary["table2"].as_array().unwrap() {
+        if row["fixed"].as_bool().unwrap() {
+            continue;
+        }
+        let name = row["derivative"].as_str().unwrap();
+        let cr = row["cr_percent"].as_f64().unwrap_or(f64::INFINITY);
+        let insens = row["insens_percent"].as_f64().unwrap_or(f64::INFINITY);
+        assert!(cr <= 20.0 && insens <= 10.0, "{name}: CR {cr} %, insensitivity {insens} %");
+        // The identified derivative agrees in sign with the perturbation model and within a factor 2.
+        let (id, pert) = (row["identified"].as_f64().unwrap(), row["perturbation"].as_f64().unwrap());
+        assert!(id * pert > 0.0 && (0.5..=2.0).contains(&(id / pert)), "{name}: identified {id}, perturbation {pert}");
+    }
+    let axes = summary["table3"].as_array().unwrap();
+    assert_eq!(axes.len(), 4);
+    for a in axes {
+        for model in ["identified", "perturbation"] {
+            let j_rms = a[format!("{model}_j_rms")].as_f64().unwrap();
+            let tic = a[format!("{model}_tic")].as_f64().unwrap();
+            assert!(j_rms < 2.0 && tic < 0.25, "{} {model}: J_RMS {j_rms}, TIC {tic}", a["axis"]);
+        }
+    }
+
+    for file in ["index.html", "identification.json", "summary.json", "bode_w_theta0.svg", "verify_yaw.svg", "logs/roll_sweep.csv"] {
+        assert!(dir.path().join(file).is_file(), "{file} missing from the report");
+    }
+    let html = std::fs::read_to_string(dir.path().join("index.html")).unwrap();
+    assert!(html.contains("Table 2") && html.contains("Table 3"));
+}
+
+#[test]
+fn demo_rejects_a_case_whose_records_it_does_not_write() {
+    let dir = tempfile::tempdir().unwrap();
+    let case = dir.path().join("case.toml");
+    std::fs::write(
+        &case,
+        "[[record]]\nfile = \"other.csv\"\n[frequency]\nomega_min = 0.3\nomega_max = 20.0\n[[response]]\ninput = \"theta0\"\noutput = \"w\"\n",
+    )
+    .unwrap();
+    let out = idtool().args(["demo", "--case"]).arg(&case).arg("-o").arg(dir.path().join("out")).output().unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("other.csv"), "{err}");
+}

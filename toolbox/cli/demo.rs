@@ -86,6 +86,18 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         anyhow::bail!("{}: hover trim did not converge ({:?}, largest residual {:.3e})", args.model.display(), trim.status, trim.max_residual);
     }
     let logs_dir = args.out.join("logs");
+    // Which sweep each of the case's records is, checked before anything is flown or written.
+    let sweep_names: Vec<String> = AXES.iter().map(|a| format!("{}_sweep.csv", a.name)).collect();
+    let record_order: Vec<usize> = case
+        .records
+        .iter()
+        .map(|spec| {
+            let file = Path::new(&spec.file).file_name().map(|f| f.to_string_lossy().to_string()).unwrap_or_default();
+            sweep_names.iter().position(|n| *n == file).ok_or_else(|| {
+                input(format!("{}: record '{}' is not one of the logs the demo writes ({})", args.case.display(), spec.file, sweep_names.join(", ")))
+            })
+        })
+        .collect::<anyhow::Result<_>>()?;
     // The perturbation model: M_u for the fit, Table 2, and the second model of Table 3.
     let linear = aircraft.linearize(&trim, Reduction::EightState).map_err(input_ctx(args.model.display()))?;
     let perturbation = perturbation_model(&linear)?;
@@ -119,22 +131,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         write_atomic(&logs_dir.join(name), idtool_sim::log::to_csv(log).as_bytes())?;
     }
 
-    // Identification: the case's records are the sweep logs, matched by file name.
-    let records: Vec<TimeSeries> = case
-        .records
-        .iter()
-        .map(|spec| {
-            let file = Path::new(&spec.file).file_name().map(|f| f.to_string_lossy().to_string()).unwrap_or_default();
-            sweeps.iter().find(|(n, _)| *n == file).map(|(_, s)| s.clone()).ok_or_else(|| {
-                input(format!(
-                    "{}: record '{}' is not one of the logs the demo writes ({})",
-                    args.case.display(),
-                    spec.file,
-                    sweeps.iter().map(|(n, _)| n.as_str()).collect::<Vec<_>>().join(", ")
-                ))
-            })
-        })
-        .collect::<anyhow::Result<_>>()?;
+    // Identification: the case's records are the sweep logs, in the case's order.
+    let records: Vec<TimeSeries> = record_order.iter().map(|&k| sweeps[k].1.clone()).collect();
     // The speed derivatives M_u (L_v = −M_u) and X_u (Y_v = X_u) act below the phugoid, where a
     // sweep of practical length has little coherence; as in the paper (no CR bound for either in
     // its Table 2) they come from trim data, not from the MIMO fit.
