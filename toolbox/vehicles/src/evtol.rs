@@ -22,7 +22,7 @@ use nalgebra::{Matrix3, Matrix4, UnitQuaternion, Vector3, Vector4};
 use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
 
-use crate::registry::ModelError;
+use crate::registry::{check, ModelError};
 use rotor::{ROTOR_STATES, RotorAero, RotorFrame};
 
 /// Number of rotors.
@@ -251,14 +251,6 @@ pub struct Evtol {
     pub mixer_inv: Matrix4<f64>,
     /// Arm length, hub to centre in plan view (m).
     pub arm: f64,
-}
-
-fn check(field: &str, value: f64, ok: bool, expected: &str) -> Result<(), ModelError> {
-    if ok && value.is_finite() {
-        Ok(())
-    } else {
-        Err(ModelError::Field { field: field.into(), value, expected: expected.into() })
-    }
 }
 
 impl Evtol {

@@ -3,6 +3,8 @@
 //! ([`wrfv`]), the spherical rolling-flying vehicle ([`srfv`]) and the rolling-flying energetics
 //! model of the dissertation's chapter 2 ([`energetics`]). [`registry`] loads any model file.
 
+#![deny(missing_docs)]
+
 pub mod energetics;
 pub mod evtol;
 pub mod registry;
