@@ -13,7 +13,8 @@ use idtool_lti::{Complex64, Frd, Ss};
 use idtool_plot::{BodeTrace, Line, Marks, Panel, TraceKind};
 use idtool_signal::excitation::{LogSweep, PulseShape, Pulses};
 use idtool_signal::TimeSeries;
-use idtool_vehicles::registry::{fly_excitation, Aircraft, LinearModel, Model, Reduction, StabilizerSettings, TrimPoint, TrimRequest};
+use idtool_signal::excitation::Excitation;
+use idtool_vehicles::registry::{Aircraft, Flight, FlightPlan, LinearModel, Model, Reduction, StabilizerSettings, TrimPoint, TrimRequest};
 use serde_json::{json, Value};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -112,14 +113,14 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     for axis in &AXES {
         let amplitude = axis.amplitude_deg.to_radians();
         let sweep = LogSweep::new(axis.omega_min, 20.0, amplitude);
-        let flight = fly_excitation(aircraft, &trim, axis.input, &sweep, stabilizer, None).map_err(input_ctx(args.model.display()))?;
+        let flight = fly(aircraft, &trim, axis.input, &sweep, stabilizer).map_err(input_ctx(args.model.display()))?;
         check_finished(&flight.stop, axis.name, "sweep")?;
         sim_seconds += flight.log.time.last().copied().unwrap_or(0.0);
         sim_wall += flight.wall_time;
         sweeps.push((format!("{}_sweep.csv", axis.name), flight.log));
         bar.inc(1);
         let doublet = Pulses { trim_after: 10.0, ..Pulses::new(PulseShape::Doublet, amplitude, 1.0) };
-        let flight = fly_excitation(aircraft, &trim, axis.input, &doublet, stabilizer, None).map_err(input_ctx(args.model.display()))?;
+        let flight = fly(aircraft, &trim, axis.input, &doublet, stabilizer).map_err(input_ctx(args.model.display()))?;
         check_finished(&flight.stop, axis.name, "doublet")?;
         sim_seconds += flight.log.time.last().copied().unwrap_or(0.0);
         sim_wall += flight.wall_time;
@@ -128,7 +129,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     }
     bar.finish_and_clear();
     for (name, log) in sweeps.iter().chain(&doublets) {
-        write_atomic(&logs_dir.join(name), idtool_sim::log::to_csv(log).as_bytes())?;
+        write_atomic(&logs_dir.join(name), idtool_sim::log::to_csv(&flight_test_channels(log)).as_bytes())?;
     }
 
     // Identification: the case's records are the sweep logs, in the case's order.
@@ -187,6 +188,35 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         print_summary(&ident, &table2, &table3, &args.out, elapsed);
     }
     Ok(())
+}
+
+/// The log rate of the demo's flights (Hz): 50 Hz, as flight-test sweeps are commonly recorded,
+/// resolves the 20 rad/s top of the sweeps with a Nyquist frequency of 157 rad/s.
+const LOG_RATE_HZ: f64 = 50.0;
+
+/// What a flight-test log would carry, written beside the report (the rotor's internal flap and
+/// inflow states stay in memory): mixer inputs and their excitations, rigid-body states,
+/// accelerations, rotor speeds and axis-aligned motor currents and power.
+const LOGGED: [&str; 33] = [
+    "theta0", "theta1s", "theta1c", "theta0d", "theta0_exc", "theta1s_exc", "theta1c_exc", "theta0d_exc", "u", "v", "w", "p",
+    "q", "r", "phi", "theta", "psi", "ax", "ay", "az", "h", "rpm1", "rpm2", "rpm3", "rpm4", "I0", "I1s", "I1c", "I0d", "Q0",
+    "Q0d", "P_total", "vd",
+];
+
+/// Flies `excitation` on `input` from trim, logged at [`LOG_RATE_HZ`].
+fn fly(aircraft: &dyn Aircraft, trim: &TrimPoint, input: &str, excitation: &dyn Excitation, stabilize: Option<StabilizerSettings>) -> Result<Flight, idtool_vehicles::registry::ModelError> {
+    let (step, _) = aircraft.sim_defaults();
+    let (time, values) = excitation.sample(step).map_err(|e| idtool_vehicles::registry::ModelError::Infeasible(format!("excitation: {e}")))?;
+    let duration = *time.last().unwrap_or(&0.0);
+    let plan = FlightPlan { time, excitation: vec![(input.to_string(), values)], duration, stabilize, step: None, log_rate_hz: Some(LOG_RATE_HZ) };
+    aircraft.fly(trim, &plan, None)
+}
+
+/// The [`LOGGED`] channels of `log` that it has.
+fn flight_test_channels(log: &TimeSeries) -> TimeSeries {
+    let mut out = TimeSeries::new(log.time.clone());
+    out.channels = log.channels.iter().filter(|c| LOGGED.contains(&c.name.as_str())).cloned().collect();
+    out
 }
 
 fn check_finished(stop: &idtool_sim::StopReason, axis: &str, what: &str) -> anyhow::Result<()> {
