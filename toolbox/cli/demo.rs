@@ -205,10 +205,7 @@ const LOGGED: [&str; 33] = [
 
 /// Flies `excitation` on `input` from trim, logged at [`LOG_RATE_HZ`].
 fn fly(aircraft: &dyn Aircraft, trim: &TrimPoint, input: &str, excitation: &dyn Excitation, stabilize: Option<StabilizerSettings>) -> Result<Flight, idtool_vehicles::registry::ModelError> {
-    let (step, _) = aircraft.sim_defaults();
-    let (time, values) = excitation.sample(step).map_err(|e| idtool_vehicles::registry::ModelError::Infeasible(format!("excitation: {e}")))?;
-    let duration = *time.last().unwrap_or(&0.0);
-    let plan = FlightPlan { time, excitation: vec![(input.to_string(), values)], duration, stabilize, step: None, log_rate_hz: Some(LOG_RATE_HZ) };
+    let plan = FlightPlan { log_rate_hz: Some(LOG_RATE_HZ), ..FlightPlan::from_excitation(aircraft, input, excitation, stabilize)? };
     aircraft.fly(trim, &plan, None)
 }
 

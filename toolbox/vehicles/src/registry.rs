@@ -351,8 +351,8 @@ pub trait Aircraft {
 /// Flies the designed `excitation` on `input` (a mixer input of [`Aircraft::excitation_inputs`],
 /// amplitude in its SI unit) from `trim`, for the excitation's whole duration, optionally with the
 /// low-gain stabiliser. The excitation is sampled at the integration step (default: the model
-/// file's) and linearly interpolated between samples. This is what `idtool sweep` and the demo's
-/// sweeps and doublets call.
+/// file's) and linearly interpolated between samples. This is what `idtool sweep` calls; the demo
+/// builds the same [`FlightPlan::from_excitation`] with its own log rate.
 pub fn fly_excitation(
     aircraft: &dyn Aircraft,
     trim: &TrimPoint,
@@ -361,18 +361,23 @@ pub fn fly_excitation(
     stabilize: Option<StabilizerSettings>,
     progress: Option<&mut dyn FnMut(f64)>,
 ) -> Result<Flight, ModelError> {
-    let (step, _) = aircraft.sim_defaults();
-    let (time, values) = excitation.sample(step).map_err(|e| ModelError::Infeasible(format!("excitation: {e}")))?;
-    let duration = *time.last().unwrap_or(&0.0);
-    let plan = FlightPlan {
-        time,
-        excitation: vec![(input.to_string(), values)],
-        duration,
-        stabilize,
-        step: None,
-        log_rate_hz: None,
-    };
-    aircraft.fly(trim, &plan, progress)
+    aircraft.fly(trim, &FlightPlan::from_excitation(aircraft, input, excitation, stabilize)?, progress)
+}
+
+impl FlightPlan {
+    /// The plan that flies `excitation` on `input` for its whole duration, sampled at the
+    /// aircraft's integration step, with the model file's step and log rate.
+    pub fn from_excitation(
+        aircraft: &dyn Aircraft,
+        input: &str,
+        excitation: &dyn idtool_signal::excitation::Excitation,
+        stabilize: Option<StabilizerSettings>,
+    ) -> Result<Self, ModelError> {
+        let (step, _) = aircraft.sim_defaults();
+        let (time, values) = excitation.sample(step).map_err(|e| ModelError::Infeasible(format!("excitation: {e}")))?;
+        let duration = *time.last().unwrap_or(&0.0);
+        Ok(FlightPlan { time, excitation: vec![(input.to_string(), values)], duration, stabilize, step: None, log_rate_hz: None })
+    }
 }
 
 /// Flies `plan` on the nonlinear `vehicle` from state `x0`: the inputs are `u_trim` plus the
