@@ -239,6 +239,8 @@ struct Table2Row {
     perturbation: Option<f64>,
     identified: Option<f64>,
     fixed: bool,
+    /// Dropped by the structure reduction (fixed at zero).
+    dropped: bool,
     cr_percent: Option<f64>,
     insens_percent: Option<f64>,
 }
@@ -264,6 +266,7 @@ fn table2_rows(ident: &CaseResult, linear: &LinearModel) -> Vec<Table2Row> {
                 perturbation: perturbation.map(|v| if control { v.to_radians() } else { v }),
                 identified: p.map(|p| if control { p.value.to_radians() } else { p.value }),
                 fixed: p.is_some_and(|p| p.fixed),
+                dropped: ident.model.as_ref().is_some_and(|m| m.reduction.iter().any(|r| r.dropped == name)),
                 cr_percent: p.and_then(|p| p.cr_percent),
                 insens_percent: p.and_then(|p| p.insens_percent),
             }
@@ -377,6 +380,7 @@ fn summary_json(
             "perturbation": opt(r.perturbation),
             "identified": opt(r.identified),
             "fixed": r.fixed,
+            "dropped": r.dropped,
             "cr_percent": opt(r.cr_percent),
             "insens_percent": opt(r.insens_percent),
         })).collect::<Vec<_>>(),
@@ -462,7 +466,7 @@ body {{ font-family: "DejaVu Sans", Helvetica, Arial, sans-serif; max-width: 110
 h1 {{ font-size: 1.6em; margin-bottom: 0.2em; }} h2 {{ border-bottom: 1px solid #ccc; padding-bottom: 0.2em; margin-top: 2em; }}
 table {{ border-collapse: collapse; margin: 0.8em 0; font-size: 0.92em; }}
 th, td {{ border: 1px solid #ccc; padding: 0.25em 0.6em; text-align: right; }} th {{ background: #f2f2f2; }}
-td:first-child, th:first-child {{ text-align: left; }}
+td:first-child, th:first-child, .text {{ text-align: left; }}
 td.ok {{ background: #e6f4e6; }} td.warn {{ background: #fdf0d5; }}
 .fig {{ margin: 1em 0; }} .fig img {{ max-width: 100%; border: 1px solid #eee; }}
 .note {{ color: #555; font-size: 0.9em; }} code {{ background: #f5f5f5; padding: 0 0.2em; }}
@@ -479,11 +483,7 @@ logs in <code>logs/</code> (re-run the identification alone with <code>idtool id
         rtf = sim_seconds / sim_wall.max(1e-9),
     );
 
-    h.push_str("<h2>Hover trim</h2><table><tr><th>quantity</th><th>value</th><th>unit</th><th>description</th></tr>");
-    for v in &trim.values {
-        let _ = write!(h, "<tr><td>{}</td><td>{:.4}</td><td>{}</td><td>{}</td></tr>", esc(&v.name), v.value, esc(&v.unit), esc(&v.description));
-    }
-    h.push_str("</table>");
+    trim_tables(&mut h, trim);
 
     h.push_str("<h2>Low-order equivalent systems</h2><table><tr><th>fit</th><th>numerator</th><th>denominator</th><th>delay [s]</th><th>J</th></tr>");
     for l in &ident.loes {
@@ -497,7 +497,7 @@ logs in <code>logs/</code> (re-run the identification alone with <code>idtool id
             guideline_cell(Some(l.cost_j), 100.0, 2)
         );
     }
-    h.push_str("</table><p class=\"note\">Paper (Eq. 9): w/θ0 = −0.914/(s + 0.3292) (ft/s per deg), J = 14.28. J ≤ 100 is CIFER's guideline for a good fit; J ≤ 50 is indistinguishable.</p>");
+    h.push_str("</table><p class=\"note\">Paper (Eq. 9): w/θ0 = −0.914/(s + 0.3292), J = 14.28. idtool's numerator is per radian of collective (÷ 57.3 for per degree). J ≤ 100 is CIFER's guideline for a good fit; J ≤ 50 is indistinguishable.</p>");
 
     if let Some(m) = &ident.model {
         let _ = write!(h, "<h2>8-state hover model (Table 2)</h2><p>J<sub>ave</sub> = <b>{:.2}</b> ({:?}, {} iterations). Costs per pair:</p><table><tr><th>pair</th><th>J</th></tr>", m.fit.j_ave, m.fit.status, m.fit.iterations);
@@ -512,7 +512,11 @@ logs in <code>logs/</code> (re-run the identification alone with <code>idtool id
     h.push_str("<table><tr><th>derivative</th><th>paper perturbation</th><th>idtool perturbation</th><th>identified</th><th>CR %</th><th>insensitivity %</th></tr>");
     for r in table2 {
         let unit = if r.control { " /deg" } else { "" };
-        let identified = if r.fixed { format!("{} (fixed)", fmt_opt(r.identified, 4)) } else { fmt_opt(r.identified, 4) };
+        let identified = match (r.dropped, r.fixed) {
+            (true, _) => "0 (dropped)".to_string(),
+            (false, true) => format!("{} (trim data)", fmt_opt(r.identified, 4)),
+            (false, false) => fmt_opt(r.identified, 4),
+        };
         let _ = write!(
             h,
             "<tr><td>{}{}</td><td>{:.4}</td><td>{}</td><td>{}</td>{}{}</tr>",
@@ -525,7 +529,7 @@ logs in <code>logs/</code> (re-run the identification alone with <code>idtool id
             if r.fixed { "<td>—</td>".to_string() } else { guideline_cell(r.insens_percent, 10.0, 2) },
         );
     }
-    h.push_str("</table><p class=\"note\">Symmetry constraints as in the paper: Y<sub>v</sub> = X<sub>u</sub>, Y<sub>p</sub> = −X<sub>q</sub>, L<sub>v</sub> = −M<sub>u</sub>, L<sub>p</sub> = M<sub>q</sub>, L<sub>θ1s</sub> = M<sub>θ1c</sub>. The paper's values are in its units (ft, s, deg); idtool's are SI with control derivatives per degree. CIFER guidelines: CR ≤ 20 %, insensitivity ≤ 10 %.</p>");
+    h.push_str("</table><p class=\"note\">Symmetry constraints as in the paper: Y<sub>v</sub> = X<sub>u</sub>, Y<sub>p</sub> = −X<sub>q</sub>, L<sub>v</sub> = −M<sub>u</sub>, L<sub>p</sub> = M<sub>q</sub>, L<sub>θ1s</sub> = M<sub>θ1c</sub>. The paper's perturbation values are as printed in its Table 2; idtool's are SI with control derivatives per degree. X<sub>u</sub> and M<sub>u</sub> come from trim data (the perturbation model), as the paper's M<sub>u</sub> and L<sub>v</sub> do; a parameter marked dropped was removed by the structure reduction (insensitivity above 10 %). CIFER guidelines: CR ≤ 20 %, insensitivity ≤ 10 %.</p>");
 
     h.push_str("<h2>Time-domain verification (Table 3)</h2><table><tr><th>axis</th><th>identified J<sub>RMS</sub></th><th>identified TIC</th><th>perturbation J<sub>RMS</sub></th><th>perturbation TIC</th></tr>");
     for (a, id, pm) in table3 {
@@ -558,6 +562,44 @@ logs in <code>logs/</code> (re-run the identification alone with <code>idtool id
     }
     h.push_str("</body></html>\n");
     h
+}
+
+/// The trim as two tables: per-rotor quantities (`T1`…`T4`) side by side, then the rest.
+fn trim_tables(h: &mut String, trim: &TrimPoint) {
+    let rotor_of = |name: &str| -> Option<(String, usize)> {
+        let k = name.chars().last()?.to_digit(10)? as usize;
+        (1..=4).contains(&k).then(|| (name[..name.len() - 1].to_string(), k))
+    };
+    let mut per_rotor: Vec<(String, String, String, [f64; 4])> = Vec::new();
+    let mut other = Vec::new();
+    for v in &trim.values {
+        match rotor_of(&v.name) {
+            Some((base, k)) => {
+                let row = match per_rotor.iter().position(|r| r.0 == base) {
+                    Some(i) => i,
+                    None => {
+                        per_rotor.push((base.clone(), v.unit.clone(), v.description.clone(), [f64::NAN; 4]));
+                        per_rotor.len() - 1
+                    }
+                };
+                per_rotor[row].3[k - 1] = v.value;
+            }
+            None => other.push(v),
+        }
+    }
+    h.push_str("<h2>Hover trim</h2><table><tr><th>per rotor</th><th>1</th><th>2</th><th>3</th><th>4</th><th>unit</th><th class=\"text\">description</th></tr>");
+    for (base, unit, description, values) in &per_rotor {
+        let _ = write!(h, "<tr><td>{}</td>", esc(base));
+        for v in values {
+            let _ = write!(h, "<td>{}</td>", fmt_opt(Some(*v), 4));
+        }
+        let _ = write!(h, "<td>{}</td><td class=\"text\">{}</td></tr>", esc(unit), esc(description));
+    }
+    h.push_str("</table><table><tr><th>quantity</th><th>value</th><th>unit</th><th class=\"text\">description</th></tr>");
+    for v in other {
+        let _ = write!(h, "<tr><td>{}</td><td>{:.4}</td><td>{}</td><td class=\"text\">{}</td></tr>", esc(&v.name), v.value, esc(&v.unit), esc(&v.description));
+    }
+    h.push_str("</table>");
 }
 
 /// A polynomial in s, descending powers, as text.
