@@ -46,15 +46,16 @@ struct Axis {
     response: &'static str,
     /// Lowest sweep frequency (rad/s): below the mode the axis identifies (yaw: N_r ≈ −0.15).
     omega_min: f64,
-    /// Sweep and doublet amplitude (deg of blade pitch). Roll and pitch are small because the
-    /// stabiliser is soft: at ω_min the attitude excursion is about M_θ1c·δ/ω_att² ≈ 1 rad/deg.
+    /// Sweep and doublet amplitude (deg of blade pitch). Roll and pitch are smaller because the
+    /// sweep stabiliser is low-gain: at ω_min the attitude excursion is about M_θ1c·δ/ω_att²,
+    /// ≈ 0.1 rad per degree with the default 3 rad/s attitude loop.
     amplitude_deg: f64,
 }
 
 const AXES: [Axis; 4] = [
     Axis { name: "heave", input: "theta0", response: "w", omega_min: 0.3, amplitude_deg: 1.0 },
-    Axis { name: "roll", input: "theta1s", response: "p", omega_min: 0.3, amplitude_deg: 0.1 },
-    Axis { name: "pitch", input: "theta1c", response: "q", omega_min: 0.3, amplitude_deg: 0.1 },
+    Axis { name: "roll", input: "theta1s", response: "p", omega_min: 0.3, amplitude_deg: 0.5 },
+    Axis { name: "pitch", input: "theta1c", response: "q", omega_min: 0.3, amplitude_deg: 0.5 },
     Axis { name: "yaw", input: "theta0d", response: "r", omega_min: 0.15, amplitude_deg: 2.0 },
 ];
 

@@ -177,16 +177,22 @@ impl NamedValue {
     }
 }
 
-/// What to trim for.
+/// What to trim for. Build it with `..TrimRequest::default()` so that new trim variables do not
+/// break callers.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct TrimRequest {
     /// Level forward ground speed, north (m/s) (default: 0, hover).
     pub speed: f64,
+    /// Pitch of a rolling trim about the wheel axle (rad), for the vehicles that have one (the
+    /// WRFV: α0 of its straight-rolling trim, negative tilts the thrust forward for v > 0).
+    /// `None` (default) uses the model file's value (`[trim] alpha_deg`); vehicles without such a
+    /// trim variable (eVTOL, SRFV) reject `Some`.
+    pub alpha: Option<f64>,
 }
 
 impl Default for TrimRequest {
     fn default() -> Self {
-        Self { speed: 0.0 }
+        Self { speed: 0.0, alpha: None }
     }
 }
 

@@ -171,7 +171,7 @@ fn bad_files_and_impossible_points() {
     let e = Model::from_toml_str(&text.replace("[shell]", "[shell]\ncolour = 1")).unwrap_err().to_string();
     assert!(e.contains("unknown field"), "{e}");
     let model = Model::from_toml_str(&text).unwrap();
-    let e = model.aircraft().trim(&crate::registry::TrimRequest { speed: 1.0 }).unwrap_err().to_string();
+    let e = model.aircraft().trim(&crate::registry::TrimRequest { speed: 1.0, ..Default::default() }).unwrap_err().to_string();
     assert!(e.contains("rest trim"), "{e}");
 }
 

@@ -397,9 +397,9 @@ fn registry_trims_and_linearises_through_the_aircraft_trait() {
     let model = Model::from_toml_str(&model_text("wrfv-set1.toml")).unwrap();
     let ac = model.aircraft();
     assert_eq!(ac.excitation_inputs().iter().map(|(n, _)| n.as_str()).collect::<Vec<_>>(), INPUTS.to_vec());
-    let rest = ac.trim(&crate::registry::TrimRequest { speed: 0.0 }).unwrap();
+    let rest = ac.trim(&crate::registry::TrimRequest { speed: 0.0, ..Default::default() }).unwrap();
     assert!(rest.status.is_converged() && rest.u.iter().all(|u| *u == 0.0));
-    let roll = ac.trim(&crate::registry::TrimRequest { speed: 1.0 }).unwrap();
+    let roll = ac.trim(&crate::registry::TrimRequest { speed: 1.0, ..Default::default() }).unwrap();
     assert!((roll.value("alpha").unwrap() + 45.0).abs() < 1e-12);
     let full = ac.linearize(&roll, Reduction::Full).unwrap();
     assert_eq!(full.ss.nstates(), 9);
