@@ -1,6 +1,7 @@
 //! End-to-end tests of `idtool trim | linearize | simulate | sweep` on the rolling-flying vehicles
 //! (models/wrfv-set1.toml, wrfv-set2.toml, wrfv-ch4.toml, srfv.toml): the digest's rolling trim
-//! and eigenvalues, logs, bad files and impossible operating points with exit code 2.
+//! and eigenvalues, trims, sweeps and runs about a chosen rolling pitch (`--alpha`), logs, bad files
+//! and impossible operating points with exit code 2.
 
 use crate::util::idtool;
 
@@ -98,4 +99,80 @@ fn srfv_sweep_writes_a_log() {
         .assert()
         .success();
     assert!(std::fs::read_to_string(&out).unwrap().contains("beta2"));
+}
+
+#[test]
+fn wrfv_sweep_about_the_rolling_trim() {
+    // `--speed 1 --alpha -45` (digest §11's operating point) flies the sweep about the rolling
+    // trim, not from rest: a ±0.002 N·m pitch-moment sweep moves v by well under 1 %.
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("w.csv");
+    let v = json(&[
+        "sweep", "--model", "models/wrfv-set1.toml", "--input", "M_x", "--amplitude", "0.002", "--unit", "N*m", "--wmin", "1", "--wmax", "20",
+        "--speed", "1", "--alpha", "-45", "--stabilize", "-o", out.to_str().unwrap(), "--json",
+    ]);
+    assert!(v["stabilize"].as_bool().unwrap() && v["samples"].as_u64().unwrap() > 1000);
+    let text = std::fs::read_to_string(&out).unwrap();
+    let header = text.lines().find(|l| !l.starts_with('#')).unwrap();
+    let names: Vec<&str> = header.split(',').collect();
+    let col = |c: &str| names.iter().position(|h| *h == c).unwrap_or_else(|| panic!("no column {c} in {header}"));
+    let (iv, ia, ie) = (col("v"), col("alpha"), col("M_x_exc"));
+    let rows: Vec<Vec<f64>> = text.lines().filter(|l| !l.starts_with('#')).skip(1).map(|l| l.split(',').map(|f| f.parse().unwrap()).collect()).collect();
+    assert!((rows[0][iv] - 1.0).abs() < 1e-12 && (rows[0][ia] + std::f64::consts::FRAC_PI_4).abs() < 1e-12, "start {:?}", (rows[0][iv], rows[0][ia]));
+    let (v_min, v_max) = rows.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), r| (lo.min(r[iv]), hi.max(r[iv])));
+    assert!(v_min > 0.98 && v_max < 1.02, "v in [{v_min}, {v_max}] m/s");
+    // The sweep did excite the pitch: α swings about −45° and the designed input reaches ±0.002.
+    let a_swing = rows.iter().map(|r| (r[ia] + std::f64::consts::FRAC_PI_4).abs()).fold(0.0, f64::max);
+    let e_peak = rows.iter().map(|r| r[ie].abs()).fold(0.0, f64::max);
+    assert!(a_swing > 0.01 && a_swing < 0.5 && (e_peak - 0.002).abs() < 1e-6, "alpha swing {a_swing} rad, excitation peak {e_peak}");
+}
+
+#[test]
+fn wrfv_trim_alpha_flag() {
+    let val = |v: &serde_json::Value, n: &str| v["values"][n]["value"].as_f64().unwrap();
+    // The file's alpha_deg is −45: giving it explicitly changes nothing.
+    let file = json(&["trim", "--model", "models/wrfv-set1.toml", "--speed", "1", "--json"]);
+    let given = json(&["trim", "--model", "models/wrfv-set1.toml", "--speed", "1", "--alpha", "-45", "--json"]);
+    assert_eq!(file["values"], given["values"]);
+    // At fixed v the thrust balance is F_z (−sin α + μ_rr cos α) = const (digest §11), so from
+    // the digest's 0.14371 N at −45°, μ_rr = 0.005: F_z(−30°) = 0.14371·(sin 45° + 0.005 cos 45°)/
+    // (sin 30° + 0.005 cos 30°) = 0.20250 N.
+    let t30 = json(&["trim", "--model", "models/wrfv-set1.toml", "--speed", "1", "--alpha", "-30", "--json"]);
+    assert_eq!(t30["status"], "Converged");
+    assert!((val(&t30, "alpha") + 30.0).abs() < 1e-9);
+    assert!((val(&t30, "F_z") - 0.20250).abs() < 2e-5, "F_z = {}", val(&t30, "F_z"));
+    // The other commands take it too: the linearisation about (1 m/s, −30°) is not the −45° one.
+    let lin = json(&["linearize", "--model", "models/wrfv-set1.toml", "--speed", "1", "--alpha", "-30", "--condense", "rotor", "--json"]);
+    let lin45 = json(&["linearize", "--model", "models/wrfv-set1.toml", "--speed", "1", "--alpha", "-45", "--condense", "rotor", "--json"]);
+    assert_ne!(lin["a"], lin45["a"]);
+    // simulate starts from it: with no input the vehicle keeps rolling at 1 m/s, −30°.
+    let dir = tempfile::tempdir().unwrap();
+    let (input, log) = (dir.path().join("zero.csv"), dir.path().join("roll.csv"));
+    std::fs::write(&input, "t,M_x\n0,0\n2,0\n").unwrap();
+    let sim = json(&["simulate", "--model", "models/wrfv-set1.toml", "--speed", "1", "--alpha", "-30", "--input-file", input.to_str().unwrap(), "-o", log.to_str().unwrap(), "--json"]);
+    assert_eq!(sim["trim_alpha_deg"].as_f64(), Some(-30.0));
+    let text = std::fs::read_to_string(&log).unwrap();
+    let names: Vec<&str> = text.lines().find(|l| !l.starts_with('#')).unwrap().split(',').collect();
+    let (iv, ia) = (names.iter().position(|h| *h == "v").unwrap(), names.iter().position(|h| *h == "alpha").unwrap());
+    let last: Vec<f64> = text.lines().last().unwrap().split(',').map(|f| f.parse().unwrap()).collect();
+    assert!((last[iv] - 1.0).abs() < 1e-6 && (last[ia] + 30f64.to_radians()).abs() < 1e-6, "end v = {}, alpha = {}", last[iv], last[ia]);
+    // Values the vehicle cannot hold: beyond ±90°, a tilted rest, and the thrust of the wrong sign.
+    for (args, needle) in [
+        (vec!["--speed", "1", "--alpha", "120"], "[-90, 90] deg"),
+        (vec!["--alpha", "10"], "rests upright"),
+        (vec!["--speed", "1", "--alpha", "20"], "only push"),
+        (vec!["--speed", "1", "--alpha", "nan"], "finite"),
+    ] {
+        let out = idtool().args(["trim", "--model", "models/wrfv-set1.toml"]).args(&args).output().unwrap();
+        assert_eq!(out.status.code(), Some(2), "{args:?}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.contains(needle), "{args:?}: {err}");
+    }
+    // The SRFV has no such trim variable.
+    let dir = tempfile::tempdir().unwrap();
+    let log = dir.path().join("never.csv");
+    let out = idtool().args(["sweep", "--model", "models/srfv.toml", "--input", "M_Ry", "--amplitude", "1e-4", "--unit", "N*m", "--alpha", "0", "-o", log.to_str().unwrap()]).output().unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("no trim pitch alpha"), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(!log.exists());
 }

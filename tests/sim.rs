@@ -91,3 +91,17 @@ fn diverging_bare_airframe_sweep_says_when_and_what() {
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(err.contains("stopped early") && err.contains("t = "), "{err}");
 }
+
+#[test]
+fn alpha_on_the_evtol_exits_2() {
+    // --alpha is the WRFV's rolling-trim pitch: the eVTOL trim solves for its attitude.
+    let dir = tempfile::tempdir().unwrap();
+    let log = dir.path().join("never.csv");
+    for cmd in [vec!["trim"], vec!["linearize"], vec!["simulate", "--input-file", "models/inputs/roll-doublet.csv", "-o", log.to_str().unwrap()]] {
+        let out = idtool().args(&cmd).args(["--model", "models/nasa-quad-vp.toml", "--alpha", "-5"]).output().unwrap();
+        assert_eq!(out.status.code(), Some(2), "{cmd:?}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.contains("nasa-quad-vp.toml") && err.contains("no trim pitch alpha"), "{cmd:?}: {err}");
+    }
+    assert!(!log.exists());
+}

@@ -1,13 +1,16 @@
 //! `idtool energetics`: power, range and cost-of-transport maps of the rolling-flying vehicle
-//! against the flying multirotor (dissertation chapter 2, Figs. 2.5 and 2.7). Loads the model
-//! file, sweeps the (V, α) grid through `idtool_vehicles::energetics`, prints the optimum figures
-//! (text or `--json`) and, with `-o DIR`, writes the maps as CSV and the chapter's pictures as SVG.
-//! The numerics live in the library; this file parses, checks, prints and writes.
+//! against the flying multirotor (dissertation chapter 2, Figs. 2.5–2.7). Loads the model file,
+//! sweeps the (V, α) grid through `idtool_vehicles::energetics`, repeats the angle sweep and the
+//! minimum-power search for each rolling-resistance coefficient β of `--betas` (Fig. 2.6), prints
+//! the optimum figures (text or `--json`) and, with `-o DIR`, writes the maps and curves as CSV and
+//! the chapter's pictures as SVG. The numerics live in the library; this file parses, checks,
+//! prints and writes.
 
 use crate::common::{input, num, print_json, read_toml, write_atomic};
 use idtool_plot::{XyLine, map_svg, xy_svg};
 use idtool_vehicles::energetics::{
-    EnergeticsError, Energetics, MaxRange, Mode, Model, OperatingPoint, PowerMap, Settings, Status,
+    EnergeticsError, Energetics, FlightState, MaxRange, MinPower, Mode, Model, OperatingPoint, PowerMap, Settings, Status,
+    Terrain,
 };
 use serde_json::json;
 use std::path::{Path, PathBuf};
@@ -17,8 +20,13 @@ use std::path::{Path, PathBuf};
 #[command(after_help = "Example:\n  idtool energetics --model models/rfv-energetics.toml --velocity 0:20:2 -o reports/energetics\n\n\
 Writes to DIR (only with -o): power_map.csv and range_map.csv (rows V in m/s, columns α in deg; blank = \
 impossible point), operating_points.csv (every cell, long form), optimum.csv (per V: α_crit, α*, roll or \
-fly, powers, ranges, COT of both vehicles), power_map.svg and range_map.svg (with the minimum-power contour \
-and the flight line), cot.svg and cot_ratio.svg.")]
+fly, powers, ranges, operating times, COT of both vehicles: the numbers of Fig. 2.7), power_map.svg and \
+range_map.svg (Fig. 2.5, with the minimum-power contour and the flight line), optimum_range.svg, \
+optimum_power.svg, optimum_operating_time.svg and cot_ratio.svg (Fig. 2.7 a-d: RFV at α* against the CFMV), \
+cot.svg; for Fig. 2.6, one curve per β of --betas: beta_sweep.csv (RFV at --beta-velocity over the --alpha \
+grid, α_crit and each α* added), beta_thrust.svg, beta_omega.svg, beta_torque.svg, beta_power.svg (per \
+rotor, with the flight angle α_crit and the locus of minima α*(β)), beta_optimum.csv (α* and minimum power \
+over the --velocity grid per β), beta_alpha_star.svg and beta_min_power.svg.")]
 pub struct Args {
     /// Energetics model file (TOML, e.g. models/rfv-energetics.toml).
     #[arg(long, value_name = "FILE")]
@@ -35,6 +43,12 @@ pub struct Args {
     /// Rolling-resistance coefficient β; overrides the model's d/√(R² − d²) (Fig. 2.5 uses 0.2).
     #[arg(long, value_name = "BETA")]
     beta: Option<f64>,
+    /// Rolling-resistance coefficients β of the Fig. 2.6 curves (comma list, or A:B:STEP), each ≥ 0.
+    #[arg(long, value_name = "B1,B2,..", default_value = "0.05,0.2,0.5,0.75")]
+    betas: String,
+    /// Speed V in m/s of the Fig. 2.6 angle sweeps (the text's V = 2 m/s, line 1339).
+    #[arg(long, value_name = "M/S", default_value_t = 2.0, allow_hyphen_values = true)]
+    beta_velocity: f64,
     /// Print one JSON object on stdout instead of text.
     #[arg(long)]
     json: bool,
@@ -71,6 +85,17 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         terrain.beta = b;
     }
     e = e.with_terrain(terrain).map_err(|err| input(format!("--beta: {err}")))?;
+    let betas = parse_grid(&args.betas, "--betas")?;
+    if betas.len() > MAX_BETA_CURVES {
+        return Err(input(format!(
+            "--betas {:?}: {} values; expected at most {MAX_BETA_CURVES} (one distinct colour per curve)",
+            args.betas,
+            betas.len()
+        )));
+    }
+    if !(args.beta_velocity.is_finite() && args.beta_velocity >= 0.0) {
+        return Err(input(format!("--beta-velocity {}: expected a finite speed ≥ 0 m/s", args.beta_velocity)));
+    }
 
     let map = e.map(&velocity, &alpha);
     let feasible = map.cells.iter().filter(|c| c.is_ok()).count();
@@ -81,10 +106,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     }
     let max_range = e.max_range(&velocity).ok();
     let lift_off = map.min_power.iter().flatten().find(|m| m.mode == Mode::Flying && m.v_m_s > 0.0).map(|m| m.v_m_s);
+    let sweep = beta_sweep(&e, &betas, args.beta_velocity, &alpha, &map)?;
 
     let mut written = Vec::new();
     if let Some(dir) = &args.out {
-        written = write_outputs(dir, &map, max_range.as_ref(), &e)?;
+        written = write_outputs(dir, &map, max_range.as_ref(), &e, &sweep)?;
     }
     let infeasible = map.cells.len() - feasible;
     if infeasible > 0 && !args.json {
@@ -96,11 +122,80 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     }
 
     if args.json {
-        print_json(&summary_json(&args.model, &e, &model, &map, max_range.as_ref(), lift_off, infeasible, first_error, &written));
+        print_json(&summary_json(&args.model, &e, &model, &map, max_range.as_ref(), lift_off, infeasible, first_error, &sweep, &written));
     } else {
-        print_text(&e, &model, &map, max_range.as_ref(), lift_off, &written);
+        print_text(&e, &model, &map, max_range.as_ref(), lift_off, &sweep, &written);
     }
     Ok(())
+}
+
+/// At most this many β curves: one palette colour each, two more for α_crit and the α* locus.
+const MAX_BETA_CURVES: usize = 8;
+
+/// The curves of Fig. 2.6 for one rolling-resistance coefficient β.
+struct BetaCurve {
+    beta: f64,
+    /// `(α rad, RFV at (V, α))`, α ascending: the `--alpha` grid with α_crit and this curve's α*
+    /// added, so the curve passes through its minimum and reaches the common flight point.
+    sweep: Vec<(f64, Result<OperatingPoint, EnergeticsError>)>,
+    /// The minimum-power point at the sweep speed.
+    at_speed: Result<MinPower, EnergeticsError>,
+    /// The minimum-power point at each speed of the map's grid.
+    optimum: Vec<Result<MinPower, EnergeticsError>>,
+}
+
+/// Fig. 2.6: the angle sweep at one speed and the minimum power over the speed grid, per β.
+struct BetaSweep {
+    v_m_s: f64,
+    /// The flight state at `v_m_s`, common to every β.
+    flight: Result<FlightState, EnergeticsError>,
+    curves: Vec<BetaCurve>,
+}
+
+/// Runs the Fig. 2.6 sweeps. The flight state does not depend on β (at `F_N = 0` the wheel drops
+/// out of the balance), so it is solved once per speed and shared by every curve: the map's flight
+/// line over the speed grid, and one more solve at the sweep speed `v`.
+fn beta_sweep(e: &Energetics, betas: &[f64], v: f64, alpha: &[f64], map: &PowerMap) -> anyhow::Result<BetaSweep> {
+    let flight = e.cfmv(v);
+    let slope = e.terrain().slope;
+    let mut curves = Vec::with_capacity(betas.len());
+    for &beta in betas {
+        let eb = e.clone().with_terrain(Terrain { beta, slope }).map_err(|err| input(format!("--betas: {err}")))?;
+        let at_speed = flight.as_ref().map_err(Clone::clone).and_then(|f| eb.min_power_with(v, f));
+        let mut angles = alpha.to_vec();
+        if let Ok(f) = &flight {
+            angles.push(f.alpha_crit_rad);
+        }
+        if let Ok(m) = &at_speed {
+            angles.push(m.alpha_star_rad);
+        }
+        angles.sort_by(f64::total_cmp);
+        angles.dedup_by(|a, b| (*a - *b).abs() < 1e-9);
+        let mut warm = eb.cold_start();
+        let sweep = angles
+            .iter()
+            .map(|&a| {
+                let p = match &flight {
+                    Ok(f) => eb.rfv_with(v, a, f, &mut warm),
+                    // As in the map: without the flight state a point is known only where it rolls.
+                    Err(err) => match eb.rolling(v, a, &mut warm) {
+                        Ok(p) if p.normal_force_n > 0.0 => Ok(p),
+                        Ok(_) => Err(err.clone()),
+                        Err(e2) => Err(e2),
+                    },
+                };
+                (a, p)
+            })
+            .collect();
+        let optimum = map
+            .flight
+            .iter()
+            .zip(&map.velocity)
+            .map(|(f, &vk)| f.as_ref().map_err(Clone::clone).and_then(|f| eb.min_power_with(vk, f)))
+            .collect();
+        curves.push(BetaCurve { beta, sweep, at_speed, optimum });
+    }
+    Ok(BetaSweep { v_m_s: v, flight, curves })
 }
 
 /// `A:B:STEP` (B included within a millionth of a step) or `x,y,z`.
@@ -113,7 +208,8 @@ fn parse_grid(text: &str, flag: &str) -> anyhow::Result<Vec<f64>> {
         let (Some(a), Some(b), Some(step)) = (number(a), number(b), number(step)) else {
             return Err(bad("not a number"));
         };
-        if !(step > 0.0) || b < a {
+        // `number` refused NaN and ±∞ already.
+        if step <= 0.0 || b < a {
             return Err(bad("STEP must be > 0 and B ≥ A"));
         }
         let n = ((b - a) / step + 1e-6).floor() as usize + 1;
@@ -155,6 +251,7 @@ fn summary_json(
     lift_off: Option<f64>,
     infeasible: usize,
     first_error: Option<EnergeticsError>,
+    sweep: &BetaSweep,
     written: &[PathBuf],
 ) -> serde_json::Value {
     let t = e.terrain();
@@ -175,6 +272,18 @@ fn summary_json(
         })
         .collect();
     let hover = e.hover().ok();
+    let curves: Vec<serde_json::Value> = sweep
+        .curves
+        .iter()
+        .map(|c| match &c.at_speed {
+            Ok(m) => json!({
+                "beta": num(c.beta), "alpha_star_rad": num(m.alpha_star_rad), "alpha_star_deg": num(m.alpha_star_rad.to_degrees()),
+                "mode": m.mode, "elec_power_w": num(m.point.elec_power_w), "thrust_n": num(m.point.thrust_n),
+                "omega_rad_s": num(m.point.omega_rad_s), "cot_ratio": num(m.cot_ratio), "status": m.status,
+            }),
+            Err(err) => json!({ "beta": num(c.beta), "error": err.to_string() }),
+        })
+        .collect();
     json!({
         "model": path.display().to_string(),
         "terrain": { "beta": num(t.beta), "slope_rad": num(t.slope), "slope_deg": num(t.slope.to_degrees()) },
@@ -188,13 +297,27 @@ fn summary_json(
         })),
         "lift_off_speed_m_s": lift_off.map(num),
         "optimum": optimum,
+        "beta_sweep": {
+            "v_m_s": num(sweep.v_m_s),
+            "alpha_crit_rad": sweep.flight.as_ref().ok().map(|f| num(f.alpha_crit_rad)),
+            "cfmv_elec_power_w": sweep.flight.as_ref().ok().map(|f| num(f.point.elec_power_w)),
+            "curves": curves,
+        },
         "grid": { "velocity_points": map.velocity.len(), "alpha_points": map.alpha.len(), "infeasible_points": infeasible,
                   "first_infeasible": first_error.map(|x| x.to_string()) },
         "files": written.iter().map(|p| p.display().to_string()).collect::<Vec<_>>(),
     })
 }
 
-fn print_text(e: &Energetics, model: &Model, map: &PowerMap, max_range: Option<&MaxRange>, lift_off: Option<f64>, written: &[PathBuf]) {
+fn print_text(
+    e: &Energetics,
+    model: &Model,
+    map: &PowerMap,
+    max_range: Option<&MaxRange>,
+    lift_off: Option<f64>,
+    sweep: &BetaSweep,
+    written: &[PathBuf],
+) {
     let t = e.terrain();
     println!(
         "RFV energetics: β = {:.6}, θ = {:.3}°, K_m = {} N·m/√W",
@@ -234,8 +357,30 @@ fn print_text(e: &Energetics, model: &Model, map: &PowerMap, max_range: Option<&
             r.range_m / 1e3,
             r.v_m_s,
             r.alpha_rad.to_degrees(),
-            if r.mode == Mode::Rolling { "rolling" } else { "flying" }
+            mode_name(r.mode)
         );
+    }
+    match &sweep.flight {
+        Ok(f) => println!(
+            "minimum power per β at V = {} m/s (flight angle α_crit = {:.3}°, CFMV P_e = {:.3} W):",
+            sweep.v_m_s,
+            f.alpha_crit_rad.to_degrees(),
+            f.point.elec_power_w
+        ),
+        Err(_) => println!("minimum power per β at V = {} m/s:", sweep.v_m_s),
+    }
+    for c in &sweep.curves {
+        match &c.at_speed {
+            Ok(m) => println!(
+                "  β = {:<8} α* = {:>7.3}° ({}), P_e = {:.3} W, COT ratio {:.4}",
+                c.beta,
+                m.alpha_star_rad.to_degrees(),
+                if m.mode == Mode::Rolling { "roll" } else { "fly" },
+                m.point.elec_power_w,
+                m.cot_ratio
+            ),
+            Err(err) => println!("  β = {:<8} impossible: {err}", c.beta),
+        }
     }
     for p in written {
         println!("wrote {}", p.display());
@@ -272,7 +417,7 @@ fn long_csv(map: &PowerMap) -> String {
                 Ok(p) => s.push_str(&format!(
                     "{v},{},{},{},{},{},{},{},{},{},{},{},{},{},{},\n",
                     deg(*a),
-                    if p.mode == Mode::Rolling { "rolling" } else { "flying" },
+                    mode_name(p.mode),
                     p.omega_rad_s,
                     p.thrust_n,
                     p.torque_nm,
@@ -311,7 +456,7 @@ fn optimum_csv(map: &PowerMap) -> String {
                 "{v},{},{},{},{},{},{},{},{},{},{},{},{},\n",
                 m.alpha_crit_rad.to_degrees(),
                 m.alpha_star_rad.to_degrees(),
-                if m.mode == Mode::Rolling { "rolling" } else { "flying" },
+                mode_name(m.mode),
                 m.point.elec_power_w,
                 m.flight.elec_power_w,
                 m.point.range_m,
@@ -328,12 +473,118 @@ fn optimum_csv(map: &PowerMap) -> String {
     s
 }
 
-fn write_outputs(dir: &Path, map: &PowerMap, max_range: Option<&MaxRange>, e: &Energetics) -> anyhow::Result<Vec<PathBuf>> {
+/// One plotted quantity of an operating point, in the unit of its axis.
+type Quantity<'a> = &'a dyn Fn(&OperatingPoint) -> f64;
+
+fn mode_name(m: Mode) -> &'static str {
+    if m == Mode::Rolling { "rolling" } else { "flying" }
+}
+
+/// Fig. 2.6 in long form: one row per (β, α) of the sweeps at V.
+fn beta_sweep_csv(sweep: &BetaSweep, rotors: f64) -> String {
+    let mut s = String::from(
+        "beta,v_m_s,alpha_deg,alpha_crit_deg,alpha_star_deg,mode,omega_rad_s,thrust_n,torque_nm,h_force_n,normal_force_n,mech_power_w,elec_power_w,elec_power_per_rotor_w,status,error\n",
+    );
+    let crit = sweep.flight.as_ref().map(|f| f.alpha_crit_rad.to_degrees().to_string()).unwrap_or_default();
+    for c in &sweep.curves {
+        let star = c.at_speed.as_ref().map(|m| m.alpha_star_rad.to_degrees().to_string()).unwrap_or_default();
+        for (a, p) in &c.sweep {
+            let head = format!("{},{},{},{crit},{star}", c.beta, sweep.v_m_s, deg(*a));
+            match p {
+                Ok(p) => s.push_str(&format!(
+                    "{head},{},{},{},{},{},{},{},{},{},{},\n",
+                    mode_name(p.mode),
+                    p.omega_rad_s,
+                    p.thrust_n,
+                    p.torque_nm,
+                    p.h_force_n,
+                    p.normal_force_n,
+                    p.mech_power_w,
+                    p.elec_power_w,
+                    p.elec_power_w / rotors,
+                    status_name(p.status)
+                )),
+                Err(err) => s.push_str(&format!("{head},,,,,,,,,,,\"{}\"\n", err.to_string().replace('"', "'"))),
+            }
+        }
+    }
+    s
+}
+
+/// The minimum-power point over the speed grid, one block of rows per β.
+fn beta_optimum_csv(sweep: &BetaSweep, velocity: &[f64]) -> String {
+    let mut s = String::from(
+        "beta,v_m_s,alpha_crit_deg,alpha_star_deg,mode,rfv_elec_power_w,cfmv_elec_power_w,rfv_range_m,cot_ratio,golden_evaluations,status,error\n",
+    );
+    for c in &sweep.curves {
+        for (m, v) in c.optimum.iter().zip(velocity) {
+            match m {
+                Ok(m) => s.push_str(&format!(
+                    "{},{v},{},{},{},{},{},{},{},{},{},\n",
+                    c.beta,
+                    m.alpha_crit_rad.to_degrees(),
+                    m.alpha_star_rad.to_degrees(),
+                    mode_name(m.mode),
+                    m.point.elec_power_w,
+                    m.flight.elec_power_w,
+                    m.point.range_m,
+                    m.cot_ratio,
+                    m.evaluations,
+                    status_name(m.status)
+                )),
+                Err(err) => s.push_str(&format!("{},{v},,,,,,,,,,\"{}\"\n", c.beta, err.to_string().replace('"', "'"))),
+            }
+        }
+    }
+    s
+}
+
+/// Fig. 2.6 a–d: one per-rotor quantity against α, a curve per β, the flight angle α_crit (where
+/// every curve meets) as a dashed vertical and the locus of the minimum-power points α*(β).
+fn beta_panel(sweep: &BetaSweep, value: impl Fn(&OperatingPoint) -> f64) -> Vec<XyLine> {
+    let mut lines: Vec<XyLine> = sweep
+        .curves
+        .iter()
+        .map(|c| {
+            let (x, y) = c.sweep.iter().map(|(a, p)| (a.to_degrees(), p.as_ref().map(&value).unwrap_or(f64::NAN))).unzip();
+            XyLine { label: format!("β = {}", c.beta), x, y, dashed: false, markers: false }
+        })
+        .collect();
+    let ys: Vec<f64> = lines.iter().flat_map(|l| l.y.iter().copied()).filter(|y| y.is_finite()).collect();
+    if let (Ok(f), Some(lo), Some(hi)) = (&sweep.flight, ys.iter().copied().reduce(f64::min), ys.iter().copied().reduce(f64::max)) {
+        // The vertical spans the curves and 45% more above them: the panel's headroom, where the
+        // six-entry legend sits clear of the high-β curves that start high at α = 0.
+        let a = f.alpha_crit_rad.to_degrees();
+        let top = hi + 0.45 * (hi - lo);
+        lines.push(XyLine { label: format!("flight angle α_crit = {a:.2}°"), x: vec![a, a], y: vec![lo, top], dashed: true, markers: false });
+    }
+    let (x, y) = sweep.curves.iter().filter_map(|c| c.at_speed.as_ref().ok()).map(|m| (m.alpha_star_rad.to_degrees(), value(&m.point))).unzip();
+    lines.push(XyLine { label: "minimum power α*(β)".into(), x, y, dashed: true, markers: true });
+    lines
+}
+
+/// A curve per β over the speed grid (Fig. 2.6 carried over V), plus one reference line.
+fn beta_over_speed(sweep: &BetaSweep, value: impl Fn(&MinPower) -> f64, reference: XyLine) -> Vec<XyLine> {
+    let mut lines: Vec<XyLine> = sweep
+        .curves
+        .iter()
+        .map(|c| {
+            let (x, y) = c.optimum.iter().flatten().map(|m| (m.v_m_s, value(m))).unzip();
+            XyLine { label: format!("β = {}", c.beta), x, y, dashed: false, markers: true }
+        })
+        .collect();
+    lines.push(reference);
+    lines
+}
+
+fn write_outputs(dir: &Path, map: &PowerMap, max_range: Option<&MaxRange>, e: &Energetics, sweep: &BetaSweep) -> anyhow::Result<Vec<PathBuf>> {
     let mut files: Vec<(PathBuf, String)> = vec![
         (dir.join("power_map.csv"), matrix_csv(map, "elec_power", "W", |p| p.elec_power_w)),
         (dir.join("range_map.csv"), matrix_csv(map, "range", "m", |p| p.range_m)),
         (dir.join("operating_points.csv"), long_csv(map)),
         (dir.join("optimum.csv"), optimum_csv(map)),
+        (dir.join("beta_sweep.csv"), beta_sweep_csv(sweep, e.rotors())),
+        (dir.join("beta_optimum.csv"), beta_optimum_csv(sweep, &map.velocity)),
     ];
 
     // Overlays: the minimum-power contour α*(V) and the flight line α_crit(V), in degrees.
@@ -409,6 +660,68 @@ fn write_outputs(dir: &Path, map: &PowerMap, max_range: Option<&MaxRange>, e: &E
         )
         .map_err(plot_err)?;
         files.push((dir.join("cot_ratio.svg"), ratio));
+    }
+
+    // Fig. 2.7 a–c: range, power and operating time of the RFV at α* against the CFMV.
+    let optimal: Vec<&MinPower> = map.min_power.iter().flatten().collect();
+    if optimal.len() >= 2 {
+        let v: Vec<f64> = optimal.iter().map(|m| m.v_m_s).collect();
+        let pair = |value: &dyn Fn(&OperatingPoint) -> f64| {
+            vec![
+                XyLine { label: "RFV at α*".into(), x: v.clone(), y: optimal.iter().map(|m| value(&m.point)).collect(), dashed: false, markers: true },
+                XyLine { label: "CFMV".into(), x: v.clone(), y: optimal.iter().map(|m| value(&m.flight)).collect(), dashed: true, markers: true },
+            ]
+        };
+        for (name, what, ylabel, value) in [
+            ("optimum_range.svg", "Range", "s [km]", (&|p: &OperatingPoint| p.range_m / 1e3) as Quantity),
+            ("optimum_power.svg", "Electrical power", "P_e [W]", &|p: &OperatingPoint| p.elec_power_w),
+            ("optimum_operating_time.svg", "Operating time", "t_op [min]", &|p: &OperatingPoint| p.operating_time_s / 60.0),
+        ] {
+            let svg = xy_svg(&format!("{what} at minimum power ({caption})"), "V [m/s]", ylabel, &pair(value), false).map_err(plot_err)?;
+            files.push((dir.join(name), svg));
+        }
+    }
+
+    // Fig. 2.6: the angle sweeps at V per β, then α* and the minimum power over the speed grid.
+    let beta_caption = format!("V = {} m/s, θ = {:.1}°", sweep.v_m_s, t.slope.to_degrees());
+    let rotors = e.rotors();
+    let per_rotor: [(&str, &str, &str, Quantity); 4] = [
+        ("beta_thrust.svg", "Thrust per rotor", "T [N]", &|p| p.thrust_n),
+        ("beta_omega.svg", "Rotor speed", "ω [rad/s]", &|p| p.omega_rad_s),
+        ("beta_torque.svg", "Torque per rotor", "Q [N·m]", &|p| p.torque_nm),
+        ("beta_power.svg", "Electrical power per rotor", "P_e [W]", &|p| p.elec_power_w / rotors),
+    ];
+    let mut skipped = Vec::new();
+    let mut figure = |name: &str, title: String, xlabel: &str, ylabel: &str, lines: Vec<XyLine>| -> anyhow::Result<()> {
+        let usable = lines.iter().map(|l| l.x.iter().zip(&l.y).filter(|(x, y)| x.is_finite() && y.is_finite()).count()).sum::<usize>();
+        if usable < 2 {
+            skipped.push(name.to_string());
+            return Ok(());
+        }
+        files.push((dir.join(name), xy_svg(&title, xlabel, ylabel, &lines, false).map_err(plot_err)?));
+        Ok(())
+    };
+    for (name, what, ylabel, value) in per_rotor {
+        figure(name, format!("{what} against α, one curve per β ({beta_caption})"), "α [deg]", ylabel, beta_panel(sweep, value))?;
+    }
+    let (v_crit, a_crit): (Vec<f64>, Vec<f64>) = map.flight.iter().flatten().zip(&map.velocity).map(|(f, v)| (*v, f.alpha_crit_rad.to_degrees())).unzip();
+    figure(
+        "beta_alpha_star.svg",
+        format!("Minimum-power angle of attack α* per β (θ = {:.1}°)", t.slope.to_degrees()),
+        "V [m/s]",
+        "α* [deg]",
+        beta_over_speed(sweep, |m| m.alpha_star_rad.to_degrees(), XyLine { label: "flight line α_crit".into(), x: v_crit, y: a_crit, dashed: true, markers: false }),
+    )?;
+    let (v_fly, p_fly): (Vec<f64>, Vec<f64>) = map.flight.iter().flatten().zip(&map.velocity).map(|(f, v)| (*v, f.point.elec_power_w)).unzip();
+    figure(
+        "beta_min_power.svg",
+        format!("Minimum electrical power per β (θ = {:.1}°)", t.slope.to_degrees()),
+        "V [m/s]",
+        "P_e [W]",
+        beta_over_speed(sweep, |m| m.point.elec_power_w, XyLine { label: "CFMV".into(), x: v_fly, y: p_fly, dashed: true, markers: false }),
+    )?;
+    if !skipped.is_empty() {
+        eprintln!("idtool: warning: not written, fewer than two possible points to draw: {}", skipped.join(", "));
     }
     let mut written = Vec::new();
     for (path, text) in files {

@@ -3,13 +3,13 @@
 //! derivatives are also printed per degree, as in the paper's Table 2.
 
 use crate::common::{input, num, print_json};
-use crate::trim::{load_model, trim_model};
+use crate::trim::{TrimArgs, load_model, trim_model};
 use idtool_vehicles::registry::Reduction;
 use std::path::PathBuf;
 
 /// Arguments of `idtool linearize`.
 #[derive(clap::Args)]
-#[command(after_help = "Example:\n  idtool linearize --model models/nasa-quad-vp.toml --condense rotor --states u,v,w,p,q,r,phi,theta")]
+#[command(after_help = "Examples:\n  idtool linearize --model models/nasa-quad-vp.toml --condense rotor --states u,v,w,p,q,r,phi,theta\n  idtool linearize --model models/wrfv-set1.toml --speed 1 --alpha -45 --condense rotor")]
 pub struct Args {
     /// Vehicle model file.
     #[arg(long)]
@@ -24,9 +24,9 @@ pub struct Args {
     /// governor of the paper for variable pitch), or `none`.
     #[arg(long, default_value = "none")]
     pub condense: String,
-    /// Trim speed (m/s, level, north).
-    #[arg(long, default_value_t = 0.0)]
-    pub speed: f64,
+    // The trim to linearise about: --speed and --alpha.
+    #[command(flatten)]
+    pub trim: TrimArgs,
     /// Print one JSON object (`states`, `inputs`, `outputs`, `a`, `b`, `c`, `d`, units, `b_per_deg`).
     #[arg(long)]
     pub json: bool,
@@ -44,7 +44,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         "rotor" => Reduction::Condensed,
         other => return Err(input(format!("--condense {other}: expected 'rotor' or 'none'"))),
     };
-    let point = trim_model(&model, &args.model, args.speed)?;
+    let point = trim_model(&model, &args.model, &args.trim)?;
     let lin = model.aircraft().linearize(&point, reduction).map_err(|e| input(format!("{}: {e}", args.model.display())))?;
     let mut ss = lin.ss.clone();
     if args.states.is_some() || args.inputs.is_some() {

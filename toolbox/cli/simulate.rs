@@ -3,10 +3,11 @@
 //! (`theta0`, `theta1s`, `theta1c`, `theta0d` or `V0` … `V0d`), optionally a
 //! `# units: t=s, theta1s=deg` first line (deg is converted to rad); inputs the file lacks stay at
 //! trim. Values are perturbations about trim unless `--absolute` is given; between samples they
-//! are interpolated linearly.
+//! are interpolated linearly. The run starts from the trim at `--speed` (and, for the WRFV, the
+//! rolling pitch `--alpha`; default: the model file's), hover or rest by default.
 
-use crate::common::{input, num, print_json, progress, write_atomic};
-use crate::trim::{load_model, trim_model};
+use crate::common::{input, num, opt, print_json, progress, write_atomic};
+use crate::trim::{TrimArgs, load_model, trim_model};
 use idtool_signal::TimeSeries;
 use idtool_vehicles::registry::{FlightPlan, StabilizerSettings};
 use std::path::{Path, PathBuf};
@@ -18,6 +19,9 @@ pub struct Args {
     /// Vehicle model file.
     #[arg(long)]
     pub model: PathBuf,
+    // The trim the run starts from: --speed and --alpha (default: hover or rest).
+    #[command(flatten)]
+    pub trim: TrimArgs,
     /// Input CSV (`t` and mixer-input columns).
     #[arg(long)]
     pub input_file: PathBuf,
@@ -54,7 +58,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let model = load_model(&args.model)?;
     let aircraft = model.aircraft();
     let inputs = read_inputs(&args.input_file)?;
-    let point = trim_model(&model, &args.model, 0.0)?;
+    let point = trim_model(&model, &args.model, &args.trim)?;
     let known = aircraft.excitation_inputs();
     // Trim inputs of the flown vehicle, in the order of `known`, to turn absolute values into
     // perturbations.
@@ -95,6 +99,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     if args.json {
         print_json(&serde_json::json!({
             "output": args.output.display().to_string(), "duration_s": num(duration), "samples": flight.log.len(),
+            "trim_speed_m_s": num(args.trim.speed), "trim_alpha_deg": opt(args.trim.alpha),
             "wall_time_s": num(flight.wall_time), "stop": flight.stop.to_string(),
         }));
     } else {

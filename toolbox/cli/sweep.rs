@@ -7,20 +7,26 @@
 //! pilot or a safety loop would be during a sweep. The excitation is then added at the mixer
 //! input; the logged mixer input (channel `<input>`, e.g. `theta1s`) is the identification input,
 //! and `<input>_exc` is the designed excitation alone.
+//!
+//! The sweep starts from the trim at `--speed` (and, for the WRFV, the rolling pitch `--alpha`;
+//! default: the model file's), hover or rest by default.
 
-use crate::common::{input, num, print_json, progress, write_atomic};
-use crate::trim::{load_model, trim_model};
+use crate::common::{input, num, opt, print_json, progress, write_atomic};
+use crate::trim::{TrimArgs, load_model, trim_model};
 use idtool_signal::excitation::{Excitation, LogSweep};
 use idtool_vehicles::registry::{StabilizerSettings, fly_excitation};
 use std::path::PathBuf;
 
 /// Arguments of `idtool sweep`.
 #[derive(clap::Args)]
-#[command(after_help = "Example:\n  idtool sweep --model models/nasa-quad-vp.toml --input theta1s --amplitude 1 --unit deg --wmin 0.3 --wmax 20 --stabilize -o roll_sweep.csv")]
+#[command(after_help = "Examples:\n  idtool sweep --model models/nasa-quad-vp.toml --input theta1s --amplitude 1 --unit deg --wmin 0.3 --wmax 20 --stabilize -o roll_sweep.csv\n  idtool sweep --model models/wrfv-set1.toml --input M_x --amplitude 0.002 --unit N*m --wmin 1 --wmax 20 --speed 1 --alpha -45 --stabilize -o wrfv_pitch_sweep.csv")]
 pub struct Args {
     /// Vehicle model file.
     #[arg(long)]
     pub model: PathBuf,
+    // The trim the run starts from: --speed and --alpha (default: hover or rest).
+    #[command(flatten)]
+    pub trim: TrimArgs,
     /// Mixer input to excite (variable pitch: theta0, theta1s, theta1c, theta0d; variable RPM:
     /// V0, V1s, V1c, V0d).
     #[arg(long)]
@@ -66,7 +72,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     };
     let sweep = LogSweep { repeats: args.repeats, ..LogSweep::new(args.wmin, args.wmax, args.amplitude * scale) };
     sweep.validate().map_err(|e| input(format!("sweep design: {e}")))?;
-    let point = trim_model(&model, &args.model, 0.0)?;
+    let point = trim_model(&model, &args.model, &args.trim)?;
     let bar = progress(1000, "sweep");
     let mut report = |f: f64| bar.set_position((f * 1000.0) as u64);
     let stabilize = args.stabilize.then(StabilizerSettings::default);
@@ -88,12 +94,13 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             "input": args.input, "amplitude_si": num(args.amplitude * scale),
             "wmin_rad_s": num(args.wmin), "wmax_rad_s": num(args.wmax), "repeats": args.repeats,
             "duration_s": num(sweep.duration()), "samples": flight.log.len(), "channels": flight.log.channels.len(),
-            "stabilize": args.stabilize, "step_s": num(flight.step), "wall_time_s": num(flight.wall_time),
+            "stabilize": args.stabilize, "trim_speed_m_s": num(args.trim.speed), "trim_alpha_deg": opt(args.trim.alpha),
+            "step_s": num(flight.step), "wall_time_s": num(flight.wall_time),
             "real_time_factor": num(sweep.duration() / flight.wall_time),
         }));
     } else {
         println!(
-            "{}: {:.1} s sweep of {} ({} {}, {}–{} rad/s{}) flown in {:.2} s ({:.0}× real time), {} samples → {}",
+            "{}: {:.1} s sweep of {} ({} {}, {}–{} rad/s{}) about the trim at {}, flown in {:.2} s ({:.0}× real time), {} samples → {}",
             aircraft.name(),
             sweep.duration(),
             args.input,
@@ -102,6 +109,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             args.wmin,
             args.wmax,
             if args.stabilize { ", stabilised" } else { "" },
+            args.trim.describe(),
             flight.wall_time,
             sweep.duration() / flight.wall_time,
             flight.log.len(),

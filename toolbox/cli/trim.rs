@@ -1,5 +1,7 @@
-//! `idtool trim`: trims a vehicle model (hover, or level flight at `--speed`) and reports the
-//! controls, rotor speeds, thrust, torque, current, voltage, power and figure of merit per rotor.
+//! `idtool trim`: trims a vehicle model (hover, or level flight at `--speed`; for the WRFV rest or
+//! straight rolling at `--speed` and pitch `--alpha`) and reports the controls, rotor speeds,
+//! thrust, torque, current, voltage, power and figure of merit per rotor. [`TrimArgs`] are the
+//! trim flags that `linearize`, `sweep` and `simulate` share.
 
 use crate::common::{input, num, print_json, read_text};
 use idtool_vehicles::registry::{Model, TrimPoint, TrimRequest};
@@ -7,17 +9,53 @@ use std::path::{Path, PathBuf};
 
 /// Arguments of `idtool trim`.
 #[derive(clap::Args)]
-#[command(after_help = "Example:\n  idtool trim --model models/nasa-quad-vp.toml")]
+#[command(after_help = "Examples:\n  idtool trim --model models/nasa-quad-vp.toml\n  idtool trim --model models/wrfv-set1.toml --speed 1 --alpha -45")]
 pub struct Args {
     /// Vehicle model file (TOML with a `kind` key).
     #[arg(long)]
     pub model: PathBuf,
-    /// Level forward speed, north (m/s); 0 trims hover.
-    #[arg(long, default_value_t = 0.0)]
-    pub speed: f64,
+    // --speed and --alpha.
+    #[command(flatten)]
+    pub trim: TrimArgs,
     /// Print one JSON object instead of text.
     #[arg(long)]
     pub json: bool,
+}
+
+/// The operating point to trim at, shared by `trim`, `linearize`, `sweep` and `simulate`.
+#[derive(clap::Args, Debug, Clone, Copy)]
+pub struct TrimArgs {
+    /// Trim speed (m/s): level forward flight north for the eVTOL, straight rolling for the WRFV;
+    /// 0 (default) trims hover or rest. The SRFV has only its rest trim.
+    #[arg(long, value_name = "M_S", default_value_t = 0.0, allow_hyphen_values = true)]
+    pub speed: f64,
+    /// WRFV only: pitch about the wheel axle of the rolling trim (deg; negative tilts the thrust
+    /// forward for --speed > 0), in [-90, 90]. Default: the model file's `[trim] alpha_deg`
+    /// (at --speed 0 the WRFV rests upright, so only 0 is accepted there). The eVTOL and SRFV
+    /// have no such trim variable and reject it.
+    #[arg(long, value_name = "DEG", allow_hyphen_values = true)]
+    pub alpha: Option<f64>,
+}
+
+impl TrimArgs {
+    /// The request in SI units, with the flags checked for finiteness.
+    pub fn request(&self) -> anyhow::Result<TrimRequest> {
+        if !self.speed.is_finite() {
+            return Err(input(format!("--speed {}: expected a finite speed in m/s", self.speed)));
+        }
+        if let Some(a) = self.alpha.filter(|a| !a.is_finite()) {
+            return Err(input(format!("--alpha {a}: expected a finite pitch in deg")));
+        }
+        Ok(TrimRequest { speed: self.speed, alpha: self.alpha.map(f64::to_radians) })
+    }
+
+    /// `1 m/s` or `1 m/s, alpha -45 deg`: the operating point in messages.
+    pub fn describe(&self) -> String {
+        match self.alpha {
+            Some(a) => format!("{} m/s, alpha {a} deg", self.speed),
+            None => format!("{} m/s", self.speed),
+        }
+    }
 }
 
 /// Loads a model file: parse and range errors are bad input naming the file.
@@ -26,16 +64,16 @@ pub fn load_model(path: &Path) -> anyhow::Result<Model> {
     Model::from_toml_str(&text).map_err(|e| input(format!("{}: {e}", path.display())))
 }
 
-/// Trims `model`, turning an unconverged or infeasible trim into a bad-input error.
-pub fn trim_model(model: &Model, path: &Path, speed: f64) -> anyhow::Result<TrimPoint> {
-    if !speed.is_finite() {
-        return Err(input(format!("--speed {speed}: expected a finite speed in m/s")));
-    }
-    let point = model.aircraft().trim(&TrimRequest { speed }).map_err(|e| input(format!("{}: trim: {e}", path.display())))?;
+/// Trims `model` at the operating point of `flags`, turning bad flags and an unconverged or
+/// infeasible trim into a bad-input error.
+pub fn trim_model(model: &Model, path: &Path, flags: &TrimArgs) -> anyhow::Result<TrimPoint> {
+    let request = flags.request()?;
+    let point = model.aircraft().trim(&request).map_err(|e| input(format!("{}: trim: {e}", path.display())))?;
     if !point.status.is_converged() {
         return Err(input(format!(
-            "{}: no trim at {speed} m/s: solver ended {:?} after {} iterations with largest residual {:.3e} (the vehicle cannot balance its weight and drag there)",
+            "{}: no trim at {}: solver ended {:?} after {} iterations with largest residual {:.3e} (the vehicle cannot balance its weight and drag there)",
             path.display(),
+            flags.describe(),
             point.status,
             point.iterations,
             point.max_residual
@@ -62,13 +100,13 @@ pub fn trim_json(name: &str, point: &TrimPoint) -> serde_json::Value {
 /// Runs `idtool trim`.
 pub fn run(args: Args) -> anyhow::Result<()> {
     let model = load_model(&args.model)?;
-    let point = trim_model(&model, &args.model, args.speed)?;
+    let point = trim_model(&model, &args.model, &args.trim)?;
     let name = model.aircraft().name().to_string();
     if args.json {
         print_json(&trim_json(&name, &point));
         return Ok(());
     }
-    println!("{name}: trim at {} m/s, {:?} in {} iterations (largest residual {:.2e})", args.speed, point.status, point.iterations, point.max_residual);
+    println!("{name}: trim at {}, {:?} in {} iterations (largest residual {:.2e})", args.trim.describe(), point.status, point.iterations, point.max_residual);
     for v in &point.values {
         println!("  {:<16} {:>14.6} {:<8} {}", v.name, v.value, v.unit, v.description);
     }

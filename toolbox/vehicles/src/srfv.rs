@@ -509,6 +509,12 @@ impl Aircraft for Srfv {
         self.inputs().iter().map(|s| (s.name.clone(), s.unit.clone())).collect()
     }
     fn trim(&self, request: &TrimRequest) -> Result<TrimPoint, ModelError> {
+        if let Some(alpha) = request.alpha {
+            return Err(ModelError::Infeasible(format!(
+                "the SRFV has no trim pitch alpha (alpha = {:.2} deg was given): its rest trim hangs the quadrotor level in the gimbals; alpha is the WRFV's rolling-trim variable",
+                alpha.to_degrees()
+            )));
+        }
         if request.speed != 0.0 {
             return Err(ModelError::Infeasible(format!(
                 "no steady-rolling trim of the SRFV at {} m/s: only the upright rest trim (speed 0) is implemented (while rolling the cage turns under the quadrotor, so the gimbal angles are not constant)",

@@ -42,7 +42,14 @@ fn omega_names() -> Vec<String> {
 }
 
 /// Trims `model` in level flight at `request.speed` (m/s north; 0 is hover).
+/// A request with a pitch `alpha` is an error: the trim solves for the attitude itself.
 pub fn trim(model: &Evtol, request: &TrimRequest) -> Result<TrimPoint, ModelError> {
+    if let Some(alpha) = request.alpha {
+        return Err(ModelError::Infeasible(format!(
+            "the eVTOL has no trim pitch alpha to set (alpha = {:.2} deg was given): its level-flight trim solves for the attitude; alpha is the WRFV's rolling-trim variable",
+            alpha.to_degrees()
+        )));
+    }
     let bare = EvtolBare::new(model.clone());
     let n = bare.states().len();
     let mut x0 = vec![0.0; n];

@@ -9,7 +9,8 @@
 //! M_x0 = 2 μ_visc v0/R − m_B g h sin α0,   M_y0 = M_z0 = 0
 //! ```
 //!
-//! starts a Newton solve on the nonlinear model (which it meets to rounding). A trim is impossible
+//! starts a Newton solve on the nonlinear model (which it meets to rounding). The pitch α0 is the
+//! request's ([`TrimRequest::alpha`]) or else the file's `[trim] alpha_deg`. A trim is impossible
 //! — an error — when it needs negative collective thrust (α0 of the wrong sign for v0), more than
 //! the four rotors' thrust, or lifts the wheels (F_N ≤ 0).
 //!
@@ -23,7 +24,7 @@ use idtool_sim::{linearize as sim_linearize, select, trim as sim_trim, Linearize
 
 use super::{index, sgn_eps, Wrfv};
 use crate::registry::{
-    fly_plan, with_state_outputs, Aircraft, Flight, FlightPlan, LinearModel, ModelError, NamedValue, Reduction,
+    check, fly_plan, with_state_outputs, Aircraft, Flight, FlightPlan, LinearModel, ModelError, NamedValue, Reduction,
     StabilizerSettings, TrimPoint, TrimRequest,
 };
 
@@ -82,6 +83,24 @@ pub fn trim_rolling(model: &Wrfv, v0: f64, alpha0: f64) -> Result<TrimPoint, Mod
     let max_residual = res.residuals.iter().fold(0.0f64, |a, (_, r)| a.max(r.abs()));
     let values = describe(model, &res.x, &res.u, f_z0, m_x0);
     Ok(TrimPoint { status: res.status, iterations: res.solver.iterations, max_residual, x: res.x, u: res.u, values })
+}
+
+/// Checks a requested trim pitch `alpha` (rad) at speed `v0` (m/s). It must be finite and within
+/// ±90° (the thrust then still points up or level: the digest's trims reach −π/2, and beyond it
+/// the rotors would push the wheels into the ground). At rest the vehicle stands upright: a
+/// tilted rest needs zero collective thrust (nothing drives the wheels) but a pitch moment
+/// m_B g h sin α, which four rotors that only push cannot make without collective thrust.
+/// Thrust sign, thrust limit and lift-off of a rolling trim are [`trim_rolling`]'s checks.
+fn requested_alpha(v0: f64, alpha: f64) -> Result<f64, ModelError> {
+    let limit = std::f64::consts::FRAC_PI_2 * (1.0 + 1e-12);
+    check("alpha (trim request, deg)", alpha.to_degrees(), alpha.abs() <= limit, "finite, in [-90, 90] deg")?;
+    if v0 == 0.0 && alpha != 0.0 {
+        return Err(ModelError::Infeasible(format!(
+            "no rest trim with alpha = {:.2} deg: at speed 0 the WRFV rests upright (alpha = 0); holding a tilt would need a pitch moment with zero collective thrust, which rotors that only push cannot make (give a speed for a rolling trim)",
+            alpha.to_degrees()
+        )));
+    }
+    Ok(alpha)
 }
 
 fn describe(model: &Wrfv, x: &[f64], u: &[f64], f_z_cf: f64, m_x_cf: f64) -> Vec<NamedValue> {
@@ -202,7 +221,11 @@ impl Aircraft for Wrfv {
         self.inputs().iter().map(|s| (s.name.clone(), s.unit.clone())).collect()
     }
     fn trim(&self, request: &TrimRequest) -> Result<TrimPoint, ModelError> {
-        trim_rolling(self, request.speed, self.trim_alpha)
+        let alpha0 = match request.alpha {
+            None => self.trim_alpha,
+            Some(alpha) => requested_alpha(request.speed, alpha)?,
+        };
+        trim_rolling(self, request.speed, alpha0)
     }
     fn linearize(&self, trim: &TrimPoint, reduction: Reduction) -> Result<LinearModel, ModelError> {
         linearize(self, trim, reduction)
@@ -212,5 +235,33 @@ impl Aircraft for Wrfv {
     }
     fn sim_defaults(&self) -> (f64, f64) {
         (self.file.simulation.step_s, self.file.simulation.log_rate_hz)
+    }
+}
+
+#[cfg(test)]
+mod request_tests {
+    //! The trim pitch of a [`TrimRequest`] through the [`Aircraft`] trait.
+    use super::*;
+    use crate::wrfv::tests::load;
+
+    #[test]
+    fn requested_alpha_overrides_the_file() {
+        let m = load("wrfv-set1.toml");
+        let at = |speed: f64, alpha: Option<f64>| m.trim(&TrimRequest { speed, alpha });
+        // None is the file's −45°, and giving −45° explicitly is the same trim.
+        let (file, given) = (at(1.0, None).unwrap(), at(1.0, Some(-std::f64::consts::FRAC_PI_4)).unwrap());
+        assert!(file.x == given.x && file.u == given.u, "{:?} vs {:?}", (&file.x, &file.u), (&given.x, &given.u));
+        // Another pitch: the Newton solve meets the closed form of digest §11 at that pitch.
+        let alpha = (-30.0f64).to_radians();
+        let t = at(1.0, Some(alpha)).unwrap();
+        let (f_z, m_x) = closed_form_trim(&m, 1.0, alpha);
+        assert!(t.status.is_converged() && (t.x[index::ALPHA] - alpha).abs() < 1e-15);
+        assert!((t.u[0] - f_z).abs() < 1e-12 && (t.u[1] - m_x).abs() < 1e-12, "{:?} vs {:?}", &t.u[..2], (f_z, m_x));
+        // The digest's −π/2 trim is allowed; beyond ±90°, non-finite, or tilted at rest is not.
+        assert!(at(2.0, Some(-std::f64::consts::FRAC_PI_2)).unwrap().status.is_converged());
+        assert!(matches!(at(1.0, Some(-1.7)), Err(ModelError::Field { .. })));
+        assert!(matches!(at(1.0, Some(f64::NAN)), Err(ModelError::Field { .. })));
+        assert!(matches!(at(0.0, Some(0.1)), Err(ModelError::Infeasible(e)) if e.contains("rests upright")));
+        assert!(at(0.0, Some(0.0)).unwrap().u.iter().all(|u| *u == 0.0));
     }
 }
