@@ -283,7 +283,7 @@ fn frd_of(r: &idtool_ident::case::ResponseResult) -> anyhow::Result<Frd> {
         .map(|(m, p)| Complex64::from_polar(10f64.powf(m / 20.0), p.to_radians()))
         .collect();
     let frd = Frd::new(r.freq_rad_s.clone(), response).map_err(|e| anyhow::anyhow!("{}: {e}", r.pair))?;
-    Ok(frd.with_coherence(r.coherence.iter().map(|g| g.clamp(0.0, 1.0)).collect()).map_err(|e| anyhow::anyhow!("{}: {e}", r.pair))?)
+    frd.with_coherence(r.coherence.iter().map(|g| g.clamp(0.0, 1.0)).collect()).map_err(|e| anyhow::anyhow!("{}: {e}", r.pair))
 }
 
 fn model_trace(label: &str, m: &VerifyModel, input: &str, output: &str, omega: &[f64], kind: TraceKind) -> Option<BodeTrace> {
@@ -308,9 +308,7 @@ fn response_plot(r: &idtool_ident::case::ResponseResult, ident: &CaseResult, ide
     for l in &ident.loes {
         for p in l.responses.iter().filter(|p| p.pair == r.pair) {
             if let Ok(tf) = idtool_lti::Tf::new(p.num.clone(), l.den.clone()).and_then(|t| t.with_delay(p.delay_s)) {
-                let mut t = BodeTrace::from_frd(&format!("LOES ({})", l.name), &tf.freqresp(omega), TraceKind::Fit);
-                t.omega = omega.clone();
-                traces.push(t);
+                traces.push(BodeTrace::from_frd(format!("LOES ({})", l.name), &tf.freqresp(omega), TraceKind::Fit));
             }
         }
     }

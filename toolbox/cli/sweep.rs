@@ -27,8 +27,8 @@ pub struct Args {
     // The trim the run starts from: --speed and --alpha (default: hover or rest).
     #[command(flatten)]
     pub trim: TrimArgs,
-    /// Mixer input to excite (variable pitch: theta0, theta1s, theta1c, theta0d; variable RPM:
-    /// V0, V1s, V1c, V0d).
+    /// Mixer input to excite (eVTOL variable pitch: theta0, theta1s, theta1c, theta0d; variable RPM:
+    /// V0, V1s, V1c, V0d; WRFV: F_z, M_x, M_y, M_z; SRFV: F_Rz, M_Rx, M_Ry, M_Rz).
     #[arg(long)]
     pub input: String,
     /// Sweep amplitude, in `--unit`.
