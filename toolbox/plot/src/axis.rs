@@ -118,8 +118,8 @@ impl Axis {
 
     /// A linear axis with the given step (and minor step), widened to whole steps.
     pub fn stepped(lo: f64, hi: f64, step: f64, minor_step: f64, decimals: usize) -> Axis {
-        let n0 = (lo / step - EPS).floor();
-        let n1 = (hi / step + EPS).ceil();
+        let n0 = (lo / step + EPS).floor();
+        let n1 = (hi / step - EPS).ceil();
         let (a, b) = (n0 * step, n1 * step);
         let major = ((n0 as i64)..=(n1 as i64))
             .map(|n| n as f64 * step)
