@@ -1,0 +1,36 @@
+#!/usr/bin/env bash
+# Whole-command timings of the release binary (the criterion benches time the library calls).
+# Usage:  bash tests/bench_commands.sh [RUNS]    (IDTOOL_BIN=path/to/idtool skips the release build)
+# Prints the median and minimum wall time of RUNS runs (default 5) of each command; outputs go to a
+# temporary folder. Not part of `cargo test`: timings are measured, never asserted.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+runs=${1:-5}
+if [ -z "${IDTOOL_BIN:-}" ]; then
+    cargo build --release --quiet
+    IDTOOL_BIN=$(pwd)/target/release/idtool
+fi
+bin=$IDTOOL_BIN
+out=$(mktemp -d)
+trap 'rm -rf "$out"' EXIT
+
+time_it() {
+    local name=$1; shift
+    local times=()
+    for _ in $(seq "$runs"); do
+        local t0 t1
+        t0=$(date +%s.%N)
+        "$@" > /dev/null 2> "$out/stderr" || { echo "$name failed:" >&2; cat "$out/stderr" >&2; exit 1; }
+        t1=$(date +%s.%N)
+        times+=("$(echo "$t1 - $t0" | bc -l)")
+    done
+    printf '%s\n' "${times[@]}" | sort -g | awk -v n="$name" '{a[NR]=$1} END {printf "%-44s median %8.3f s   min %8.3f s\n", n, a[int((NR+1)/2)], a[1]}'
+}
+
+time_it "analyze (python-control sys4, all measures)" "$bin" analyze models/systems/python_control_sys4.toml --json
+time_it "trim (eVTOL VP hover)" "$bin" trim --model models/nasa-quad-vp.toml --json
+time_it "sweep (eVTOL, 218 s stabilised roll sweep)" "$bin" sweep --model models/nasa-quad-vp.toml --input theta1s --amplitude 1 --unit deg --stabilize -o "$out/roll.csv"
+time_it "identify (x8yaw case: FRESPID, LOES, 2-state)" "$bin" identify models/cases/x8yaw.toml --json
+time_it "logs info (PX4 ULog, 900 kB)" "$bin" logs info ../shared/data/external/px4_sample_log_small.ulg --json
+time_it "energetics (default map and pictures)" "$bin" energetics --model models/rfv-energetics.toml -o "$out/energetics"
+time_it "demo (whole chain, report)" "$bin" demo -o "$out/demo"
