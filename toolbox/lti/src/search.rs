@@ -7,21 +7,47 @@
 /// the measures).
 pub const OMEGA_RTOL: f64 = 1e-10;
 
-/// A root of g(ln ω) = 0 in [a, b] (rad/s) where g changes sign, by Brent's method.
-pub fn brent_root(g: impl Fn(f64) -> f64, a: f64, b: f64) -> f64 {
-    let f = |x: f64| g(x.exp());
-    let (mut a, mut b) = (a.ln(), b.ln());
-    let (mut fa, mut fb) = (f(a), f(b));
+/// How a [`brent`] search ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum RootOutcome {
+    /// The bracket shrank below the tolerance (or an exact zero was hit).
+    Converged,
+    /// The iteration limit was reached first.
+    MaxIterations,
+    /// The function returned a non-finite value inside the bracket.
+    NonFinite,
+}
+
+/// A root of a scalar function found by [`brent`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Root {
+    /// The root.
+    pub x: f64,
+    /// The function value there.
+    pub fx: f64,
+    /// Function evaluations spent (the two bracket ends excluded).
+    pub evaluations: usize,
+    /// How the search ended.
+    pub outcome: RootOutcome,
+}
+
+/// Brent's method (van Wijngaarden–Dekker–Brent; Numerical Recipes `zbrent`, scipy `brentq`) on a
+/// bracket `[a, b]` with known end values `fa`, `fb` of opposite signs (or one zero). `tol` is
+/// absolute on `x`. Returns `None` when the ends do not bracket a root.
+pub fn brent(mut f: impl FnMut(f64) -> f64, a: f64, b: f64, fa: f64, fb: f64, tol: f64, max_iter: usize) -> Option<Root> {
     if fa == 0.0 {
-        return a.exp();
+        return Some(Root { x: a, fx: fa, evaluations: 0, outcome: RootOutcome::Converged });
     }
     if fb == 0.0 {
-        return b.exp();
+        return Some(Root { x: b, fx: fb, evaluations: 0, outcome: RootOutcome::Converged });
     }
-    let (mut c, mut fc) = (a, fa);
-    let mut d = b - a;
-    let mut e = d;
-    for _ in 0..200 {
+    if !(fa.is_finite() && fb.is_finite()) || fa.signum() == fb.signum() {
+        return None;
+    }
+    let (mut a, mut b, mut c) = (a, b, b);
+    let (mut fa, mut fb, mut fc) = (fa, fb, fb);
+    let (mut d, mut e) = (b - a, b - a);
+    for it in 1..=max_iter {
         if fb.signum() == fc.signum() {
             c = a;
             fc = fa;
@@ -36,45 +62,61 @@ pub fn brent_root(g: impl Fn(f64) -> f64, a: f64, b: f64) -> f64 {
             fb = fc;
             fc = fa;
         }
-        let tol = 2.0 * f64::EPSILON * b.abs() + 0.5 * OMEGA_RTOL;
-        let m = 0.5 * (c - b);
-        if m.abs() <= tol || fb == 0.0 {
-            break;
+        let tol1 = 2.0 * f64::EPSILON * b.abs() + 0.5 * tol;
+        let xm = 0.5 * (c - b);
+        if xm.abs() <= tol1 || fb == 0.0 {
+            return Some(Root { x: b, fx: fb, evaluations: it - 1, outcome: RootOutcome::Converged });
         }
-        if e.abs() >= tol && fa.abs() > fb.abs() {
+        if e.abs() >= tol1 && fa.abs() > fb.abs() {
+            // Inverse quadratic interpolation, or secant when only two points are distinct.
             let s = fb / fa;
             let (mut p, mut q);
             if a == c {
-                p = 2.0 * m * s;
+                p = 2.0 * xm * s;
                 q = 1.0 - s;
             } else {
-                let qq = fa / fc;
+                let qa = fa / fc;
                 let r = fb / fc;
-                p = s * (2.0 * m * qq * (qq - r) - (b - a) * (r - 1.0));
-                q = (qq - 1.0) * (r - 1.0) * (s - 1.0);
+                p = s * (2.0 * xm * qa * (qa - r) - (b - a) * (r - 1.0));
+                q = (qa - 1.0) * (r - 1.0) * (s - 1.0);
             }
             if p > 0.0 {
                 q = -q;
-            } else {
-                p = -p;
             }
-            if 2.0 * p < (3.0 * m * q - (tol * q).abs()).min((e * q).abs()) {
+            p = p.abs();
+            let min1 = 3.0 * xm * q - (tol1 * q).abs();
+            let min2 = (e * q).abs();
+            if 2.0 * p < min1.min(min2) {
                 e = d;
                 d = p / q;
             } else {
-                d = m;
-                e = m;
+                d = xm;
+                e = d;
             }
         } else {
-            d = m;
-            e = m;
+            d = xm;
+            e = d;
         }
         a = b;
         fa = fb;
-        b += if d.abs() > tol { d } else { tol.copysign(m) };
+        b += if d.abs() > tol1 { d } else { tol1.copysign(xm) };
         fb = f(b);
+        if !fb.is_finite() {
+            return Some(Root { x: b, fx: fb, evaluations: it, outcome: RootOutcome::NonFinite });
+        }
     }
-    b.exp()
+    Some(Root { x: b, fx: fb, evaluations: max_iter, outcome: RootOutcome::MaxIterations })
+}
+
+/// A root of g(ln ω) = 0 in [a, b] (rad/s) where g changes sign, by [`brent`] in ln ω to
+/// [`OMEGA_RTOL`]. Without a sign change, the end where |g| is smaller.
+pub fn brent_root(g: impl Fn(f64) -> f64, a: f64, b: f64) -> f64 {
+    let (fa, fb) = (g(a), g(b));
+    match brent(|x| g(x.exp()), a.ln(), b.ln(), fa, fb, OMEGA_RTOL, 200) {
+        Some(root) => root.x.exp(),
+        None if fa.abs() <= fb.abs() => a,
+        None => b,
+    }
 }
 
 /// Direction of a crossing of a level: the function rises through it or falls through it.

@@ -1,6 +1,7 @@
-//! One-dimensional solvers of the energetics chain: Brent's bracketing root finder (the CFMV
-//! angle of attack, the mass factor, and the reference the inflow Newton is tested against) and
-//! the golden-section minimiser of (2.42) (the dissertation's choice, ref. [38]).
+//! One-dimensional solvers of the energetics chain: Brent's bracketing root finder (idtool-lti's,
+//! with this chain's status; for the CFMV angle of attack, the mass factor, and the reference the
+//! inflow Newton is tested against) and the golden-section minimiser of (2.42) (the
+//! dissertation's choice, ref. [38]).
 
 use super::Status;
 
@@ -17,89 +18,21 @@ pub struct Root {
     pub status: Status,
 }
 
-/// Brent's method (van Wijngaarden–Dekker–Brent, as in Numerical Recipes `zbrent`) on a bracket
-/// `[a, b]` with known end values `fa`, `fb` of opposite signs (or one zero). `tol` is absolute on
-/// `x`. Returns `None` when the ends do not bracket a root.
-pub fn brent(
-    mut f: impl FnMut(f64) -> f64,
-    a: f64,
-    b: f64,
-    fa: f64,
-    fb: f64,
-    tol: f64,
-    max_iter: usize,
-) -> Option<Root> {
-    if fa == 0.0 {
-        return Some(Root { x: a, fx: fa, evaluations: 0, status: Status::Converged });
-    }
-    if fb == 0.0 {
-        return Some(Root { x: b, fx: fb, evaluations: 0, status: Status::Converged });
-    }
-    if !(fa.is_finite() && fb.is_finite()) || fa.signum() == fb.signum() {
-        return None;
-    }
-    let (mut a, mut b, mut c) = (a, b, b);
-    let (mut fa, mut fb, mut fc) = (fa, fb, fb);
-    let (mut d, mut e) = (b - a, b - a);
-    for it in 1..=max_iter {
-        if fb.signum() == fc.signum() {
-            c = a;
-            fc = fa;
-            d = b - a;
-            e = d;
-        }
-        if fc.abs() < fb.abs() {
-            a = b;
-            b = c;
-            c = a;
-            fa = fb;
-            fb = fc;
-            fc = fa;
-        }
-        let tol1 = 2.0 * f64::EPSILON * b.abs() + 0.5 * tol;
-        let xm = 0.5 * (c - b);
-        if xm.abs() <= tol1 || fb == 0.0 {
-            return Some(Root { x: b, fx: fb, evaluations: it - 1, status: Status::Converged });
-        }
-        if e.abs() >= tol1 && fa.abs() > fb.abs() {
-            // Inverse quadratic interpolation, or secant when only two points are distinct.
-            let s = fb / fa;
-            let (mut p, mut q);
-            if a == c {
-                p = 2.0 * xm * s;
-                q = 1.0 - s;
-            } else {
-                let qa = fa / fc;
-                let r = fb / fc;
-                p = s * (2.0 * xm * qa * (qa - r) - (b - a) * (r - 1.0));
-                q = (qa - 1.0) * (r - 1.0) * (s - 1.0);
-            }
-            if p > 0.0 {
-                q = -q;
-            }
-            p = p.abs();
-            let min1 = 3.0 * xm * q - (tol1 * q).abs();
-            let min2 = (e * q).abs();
-            if 2.0 * p < min1.min(min2) {
-                e = d;
-                d = p / q;
-            } else {
-                d = xm;
-                e = d;
-            }
-        } else {
-            d = xm;
-            e = d;
-        }
-        a = b;
-        fa = fb;
-        b += if d.abs() > tol1 { d } else { tol1.copysign(xm) };
-        fb = f(b);
-        if !fb.is_finite() {
-            return Some(Root { x: b, fx: fb, evaluations: it, status: Status::NumericalError });
-        }
-    }
-    Some(Root { x: b, fx: fb, evaluations: max_iter, status: Status::MaxIterations })
+/// Brent's method on a bracket `[a, b]` with known end values `fa`, `fb` of opposite signs (or one
+/// zero), `tol` absolute on `x` ([`idtool_lti::search::brent`]). Returns `None` when the ends do
+/// not bracket a root.
+pub fn brent(f: impl FnMut(f64) -> f64, a: f64, b: f64, fa: f64, fb: f64, tol: f64, max_iter: usize) -> Option<Root> {
+    use idtool_lti::search::RootOutcome;
+    idtool_lti::search::brent(f, a, b, fa, fb, tol, max_iter).map(|r| Root {
+        x: r.x,
+        fx: r.fx,
+        evaluations: r.evaluations,
+        status: match r.outcome {
+            RootOutcome::Converged => Status::Converged,
+            RootOutcome::MaxIterations => Status::MaxIterations,
+            RootOutcome::NonFinite => Status::NumericalError,
+        },
+    })
 }
 
 /// A minimum of a scalar function on an interval.
