@@ -4,6 +4,7 @@
 #   tests/fuzz_readers.sh                 # 100 000 cases per reader
 #   FUZZ_SECONDS=3600 tests/fuzz_readers.sh   # one hour per reader
 #   FUZZ_ITERATIONS=1000000 FUZZ_SEED=7 tests/fuzz_readers.sh
+#   FUZZ_READER=ulog FUZZ_SECONDS=3600 tests/fuzz_readers.sh   # one reader (ulog, dataflash, csv)
 # A panic prints the reader, the case seed and where the offending input was saved.
 set -eu
 cd "$(dirname "$0")/.."

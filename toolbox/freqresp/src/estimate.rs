@@ -10,6 +10,7 @@ use crate::{Detrend, FreqRespError, Settings};
 use idtool_lti::Frd;
 use idtool_signal::{SeriesError, TimeSeries};
 use num_complex::Complex64;
+use rayon::prelude::*;
 
 /// One record (sweep) sampled uniformly at `dt`: input and output channels of equal length.
 /// Several records of the same channels are analysed together without any window straddling the
@@ -322,8 +323,9 @@ pub fn estimate(records: &[Record], settings: &Settings) -> Result<Estimate, Fre
     let omega = &omega[keep..];
 
     let channels: Vec<Vec<Vec<f64>>> = records.iter().map(|r| r.inputs.iter().chain(&r.outputs).map(|x| detrended(x, settings.detrend)).collect()).collect();
+    // Windows are independent: one task each (the collected order, hence the result, is fixed).
     let spectra: Vec<WindowSpectra> = lens
-        .iter()
+        .par_iter()
         .map(|&l| {
             let wmin = omega_min_of(l) * (1.0 - 1e-9);
             let first = omega.iter().position(|w| *w >= wmin).unwrap_or(omega.len());

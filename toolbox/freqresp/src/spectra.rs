@@ -162,30 +162,49 @@ pub(crate) fn window_spectra(
     let half = len.div_ceil(2);
     let odd = len % 2 == 1;
     // Offsets d of the folded samples: 0, 1, 2 … (odd L) or ½, 3⁄2 … (even L); taper and sample
-    // indices of the pair (c + d, c − d).
+    // index of c + d (c − d mirrors it).
     let plus = |m: usize| if odd { half - 1 + m } else { half + m };
-    let minus = |m: usize| half - 1 - m;
     let centre = (len as f64 - 1.0) / 2.0;
     let cols = n_segments * nc;
     let mut even = Mat::<f64>::zeros(half, cols);
     let mut oddp = Mat::<f64>::zeros(half, cols);
     let mut col = 0;
-    let mut seg_buf = vec![0.0; len];
+    // Offsets d_m of the fold (the distance of sample pair m from the centre).
+    let offset: Vec<f64> = (0..half).map(|m| plus(m) as f64 - centre).collect();
+    let sxx: f64 = 2.0 * offset.iter().map(|d| d * d).sum::<f64>();
     for (rec, st) in channels.iter().zip(&starts) {
         for &start in st {
             for x in rec {
                 let seg = &x[start..start + len];
-                let (mean, slope) = segment_trend(seg, segment_detrend);
-                for (n, (d, v)) in seg_buf.iter_mut().zip(seg).enumerate() {
-                    *d = v - mean - slope * (n as f64 - centre);
-                }
                 let e = even.col_mut(col).try_as_col_major_mut().expect("a fresh matrix is column-major").as_slice_mut();
-                for (m, v) in e.iter_mut().enumerate() {
-                    *v = if odd && m == 0 { seg_buf[plus(0)] } else { seg_buf[plus(m)] + seg_buf[minus(m)] };
-                }
                 let o = oddp.col_mut(col).try_as_col_major_mut().expect("a fresh matrix is column-major").as_slice_mut();
-                for (m, v) in o.iter_mut().enumerate() {
-                    *v = if odd && m == 0 { 0.0 } else { seg_buf[plus(m)] - seg_buf[minus(m)] };
+                // Fold the raw segment: x₊ = seg[c + d] runs forward, x₋ = seg[c − d] backward.
+                let (lo, hi) = (&seg[..half], &seg[plus(0)..]);
+                for ((ev, ov), (p, q)) in e.iter_mut().zip(o.iter_mut()).zip(hi.iter().zip(lo.iter().rev())) {
+                    *ev = p + q;
+                    *ov = p - q;
+                }
+                if odd {
+                    e[0] = seg[plus(0)];
+                    o[0] = 0.0;
+                }
+                // The segment's trend from its folds (Σx = Σ e, Σ d x = Σ d o), removed from them:
+                // a constant adds 2·mean to each even pair (once at the centre), a slope 2·slope·d
+                // to each odd pair.
+                let (mean, slope) = match segment_detrend {
+                    Detrend::None => (0.0, 0.0),
+                    Detrend::Mean => (e.iter().sum::<f64>() / len as f64, 0.0),
+                    Detrend::Linear => {
+                        let sxy: f64 = o.iter().zip(&offset).map(|(v, d)| v * d).sum();
+                        (e.iter().sum::<f64>() / len as f64, if sxx > 0.0 { sxy / sxx } else { 0.0 })
+                    }
+                };
+                for (m, (ev, ov)) in e.iter_mut().zip(o.iter_mut()).enumerate() {
+                    *ev -= if odd && m == 0 { mean } else { 2.0 * mean };
+                    *ov -= 2.0 * slope * offset[m];
+                }
+                if odd {
+                    o[0] = 0.0;
                 }
                 col += 1;
             }
@@ -205,27 +224,33 @@ pub(crate) fn window_spectra(
             ks[(kk, m)] = v.im;
         }
     }
-    // e^{−jωd} = cos − j sin, so Im X = Σ w (−sin) O = Σ ks · O with ks holding −w sin.
-    let re = &kc * &even;
-    let im = &ks * &oddp;
+    // e^{−jωd} = cos − j sin, so Im X = Σ w (−sin) O = Σ ks · O with ks holding −w sin. The
+    // products are formed transposed (segment·channel × frequency) so that one frequency's DFTs
+    // are contiguous for the accumulation below.
+    let re = even.transpose() * kc.transpose();
+    let im = oddp.transpose() * ks.transpose();
 
     let scale = dt / (std::f64::consts::PI * w2 * n_segments as f64);
-    let mut x = vec![Complex64::new(0.0, 0.0); nc];
     for kk in 0..n_freq {
         let acc = &mut s[kk * m..(kk + 1) * m];
-        for seg in 0..n_segments {
-            for (c, xc) in x.iter_mut().enumerate() {
-                *xc = Complex64::new(re[(kk, seg * nc + c)], im[(kk, seg * nc + c)]);
-            }
+        let re_k = re.col(kk).try_as_col_major().expect("a product is column-major").as_slice();
+        let im_k = im.col(kk).try_as_col_major().expect("a product is column-major").as_slice();
+        for (xr, xi) in re_k.chunks_exact(nc).zip(im_k.chunks_exact(nc)) {
+            // The matrix is Hermitian: accumulate a ≤ b, mirror after (bit-identical to the full sum).
             for a in 0..nc {
-                let xa = x[a].conj();
-                for b in 0..nc {
-                    acc[a * nc + b] += xa * x[b];
+                let xa = Complex64::new(xr[a], -xi[a]);
+                for b in a..nc {
+                    acc[a * nc + b] += xa * Complex64::new(xr[b], xi[b]);
                 }
             }
         }
-        for v in acc.iter_mut() {
-            *v *= scale;
+        for a in 0..nc {
+            for b in a..nc {
+                acc[a * nc + b] *= scale;
+            }
+            for b in a + 1..nc {
+                acc[b * nc + a] = acc[a * nc + b].conj();
+            }
         }
     }
     WindowSpectra { window_s: len as f64 * dt, samples: len, n_segments, n_eff, first, nc, s }

@@ -371,8 +371,13 @@ fn bad_input_gives_clear_errors() {
 /// output, gz [deg/s]): γ² > 0.6 over roughly 1–15 rad/s.
 #[test]
 fn x8yaw_coherence() {
-    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../../shared/data/external/x8yaw.csv");
-    let text = std::fs::read_to_string(path).unwrap();
+    // `../shared/` beside the repository, or `$IDTOOL_SHARED` (as the workspace tests).
+    let shared =
+        std::env::var_os("IDTOOL_SHARED").map(std::path::PathBuf::from).unwrap_or_else(|| concat!(env!("CARGO_MANIFEST_DIR"), "/../../../shared").into());
+    let path = shared.join("data/external/x8yaw.csv");
+    let text = std::fs::read_to_string(&path).unwrap_or_else(|e| {
+        panic!("{}: {e} — the external X8 yaw sweep (see PROVENANCE.md in shared/data/external/) is missing; set IDTOOL_SHARED to the folder holding data/external/", path.display())
+    });
     let rows: Vec<Vec<f64>> = text.lines().filter(|l| !l.trim().is_empty()).map(|l| l.split(',').map(|v| v.trim().parse().unwrap()).collect()).collect();
     let t: Vec<f64> = rows.iter().map(|r| r[0]).collect();
     let u: Vec<f64> = rows.iter().map(|r| r[1]).collect();

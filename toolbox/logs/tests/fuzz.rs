@@ -258,9 +258,12 @@ fn seeds(format: Format) -> Vec<Vec<u8>> {
 /// Runs `cases` mutated inputs per reader from `seed` (or, with `seconds`, as many as fit in that
 /// time per reader); returns the number of cases run per reader and panics with the reader, case
 /// and seed of the first input that made a reader panic.
-fn fuzz(cases: u64, seed: u64, seconds: Option<f64>) -> Vec<(Format, u64)> {
+fn fuzz(cases: u64, seed: u64, seconds: Option<f64>, only: Option<&str>) -> Vec<(Format, u64)> {
     let mut counts = Vec::new();
     for (f, format) in [Format::Ulog, Format::DataFlash, Format::Csv].into_iter().enumerate() {
+        if only.is_some_and(|o| !format!("{format:?}").eq_ignore_ascii_case(o)) {
+            continue;
+        }
         let corpus = seeds(format);
         // Every seed must read cleanly before it is mutated.
         for s in &corpus {
@@ -297,12 +300,13 @@ fn fuzz(cases: u64, seed: u64, seconds: Option<f64>) -> Vec<(Format, u64)> {
 
 #[test]
 fn mutations_never_panic() {
-    let counts = fuzz(300, 0x1D70_0150, None);
+    let counts = fuzz(300, 0x1D70_0150, None, None);
     assert!(counts.iter().all(|c| c.1 == 300), "{counts:?}");
 }
 
 /// The long run: `FUZZ_ITERATIONS` cases per reader (default 100 000) from `FUZZ_SEED`, or, with
-/// `FUZZ_SECONDS`, for that long per reader (see tests/fuzz_readers.sh).
+/// `FUZZ_SECONDS`, for that long per reader; `FUZZ_READER` (ulog, dataflash or csv) runs one reader
+/// only, so the three can run as parallel processes (see tests/fuzz_readers.sh).
 #[test]
 #[ignore]
 fn long_fuzz() {
@@ -311,6 +315,8 @@ fn long_fuzz() {
     let cases = env("FUZZ_ITERATIONS").and_then(|v| v.parse().ok()).unwrap_or(if seconds.is_some() { u64::MAX } else { 100_000 });
     let seed = env("FUZZ_SEED").and_then(|v| v.parse().ok()).unwrap_or(0x5EED);
     let start = std::time::Instant::now();
-    let counts = fuzz(cases, seed, seconds);
+    let only = env("FUZZ_READER");
+    let counts = fuzz(cases, seed, seconds, only.as_deref());
+    assert!(!counts.is_empty(), "FUZZ_READER={only:?}: expected ulog, dataflash or csv");
     eprintln!("fuzz: seed {seed}, {:.1} s in all, no panic: {counts:?} cases per reader", start.elapsed().as_secs_f64());
 }
