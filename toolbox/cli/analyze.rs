@@ -7,7 +7,7 @@
 //! The system is read twice over: as a broken loop L for the margins and for DRB/DRP
 //! (S = 1/(1 + L)), and as a response T for bandwidth, phase delay and the −3 dB bandwidth.
 
-use crate::common::{input_ctx, num, opt, print_json, read_toml, write_atomic};
+use crate::common::{lib_ctx, num, opt, print_json, read_toml, write_atomic};
 use idtool_lti::hq::{self, ResponseType};
 use idtool_lti::margins::{self, NicholsZone};
 use idtool_lti::response::ModelResponse;
@@ -43,11 +43,11 @@ fn pair(z: &Complex64) -> Value {
 pub fn run(args: Args) -> anyhow::Result<()> {
     let path = args.system.as_path();
     let file: SystemFile = read_toml(path)?;
-    let system = file.system().map_err(input_ctx(path.display()))?;
-    let grid = file.grid_settings().map_err(input_ctx(path.display()))?;
+    let system = file.system().map_err(lib_ctx(path.display()))?;
+    let grid = file.grid_settings().map_err(lib_ctx(path.display()))?;
     let (model, kind, delay_s) = match &system {
-        System::Tf(tf) => (ModelResponse::from_tf(tf, Some(grid)).map_err(input_ctx(path.display()))?, "tf", tf.delay_s()),
-        System::Ss { ss, delay_s } => (ModelResponse::from_ss(ss, *delay_s, Some(grid)).map_err(input_ctx(path.display()))?, "ss", *delay_s),
+        System::Tf(tf) => (ModelResponse::from_tf(tf, Some(grid)).map_err(lib_ctx(path.display()))?, "tf", tf.delay_s()),
+        System::Ss { ss, delay_s } => (ModelResponse::from_ss(ss, *delay_s, Some(grid)).map_err(lib_ctx(path.display()))?, "ss", *delay_s),
     };
     let poles = model.poles().unwrap_or(&[]).to_vec();
     let stable = poles.iter().all(|p| p.re < 0.0);

@@ -52,7 +52,8 @@ all_bad_input!(
     idtool_vehicles::registry::ModelError,
     idtool_vehicles::energetics::EnergeticsError,
     idtool_ident::IdentError,
-    idtool_freqresp::FreqRespError
+    idtool_freqresp::FreqRespError,
+    idtool_lti::system_file::SystemFileError
 );
 
 impl Blame for idtool_plot::PlotError {

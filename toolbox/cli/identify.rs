@@ -12,7 +12,7 @@
 //! The case-file format is documented once, in `models/cases/README.md` (every key, with an
 //! example that `idtool_ident::case`'s tests parse).
 
-use crate::common::{input, input_ctx, print_json, read_toml, write_atomic};
+use crate::common::{input, lib_ctx, print_json, read_toml, write_atomic};
 use idtool_ident::case::{self, Case, CaseOptions, CaseResult, FrequencySpec, LoesCase, RecordSpec, ResponseSpec};
 use idtool_ident::derivid::transfer;
 use idtool_logs::{ExtractSettings, LogError, OpenOptions};
@@ -93,9 +93,9 @@ pub fn load_log(path: &Path, columns: Option<&[String]>, channels: &[&str]) -> a
     let is_csv = path.extension().and_then(|e| e.to_str()).is_some_and(|e| e.eq_ignore_ascii_case("csv"));
     if is_csv {
         let series = idtool_logs::read_csv(path, columns).map_err(log_input(path))?;
-        series.validate().map_err(input_ctx(path.display()))?;
+        series.validate().map_err(lib_ctx(path.display()))?;
         for c in channels {
-            series.channel(c).map_err(input_ctx(path.display()))?;
+            series.channel(c).map_err(lib_ctx(path.display()))?;
         }
         let uniform = series.mean_dt().is_some_and(|dt| series.time.windows(2).all(|w| ((w[1] - w[0]) - dt).abs() <= 1e-6 * dt));
         if uniform {
@@ -147,7 +147,7 @@ pub fn load_case(path: &Path) -> anyhow::Result<(Case, Vec<TimeSeries>)> {
 
 /// Runs a loaded case; identification errors are bad input (exit code 2), naming the case file.
 pub fn run_loaded(label: &str, case: &Case, records: &[TimeSeries], options: &CaseOptions) -> anyhow::Result<CaseResult> {
-    case::run_case(case, records, options).map_err(input_ctx(label))
+    case::run_case(case, records, options).map_err(lib_ctx(label))
 }
 
 fn file_stem(pair_output: &str, pair_input: &str) -> String {
@@ -184,7 +184,7 @@ pub fn bode_figures(result: &CaseResult, deg: bool) -> anyhow::Result<Vec<(Strin
                 let tf = Tf::new(p.num.clone(), l.den.clone()).and_then(|t| t.with_delay(p.delay_s.max(0.0)))?;
                 let mut fit = tf.freqresp(&r.freq_rad_s);
                 fit.response.iter_mut().for_each(|h| *h *= scale);
-                let mut t = BodeTrace::from_frd(format!("LOES {} (J = {:.1})", l.name, p.cost_j), &fit, TraceKind::Fit);
+                let mut t = BodeTrace::from_frd(format!("{} (J = {:.1})", loes_label(&l.name), p.cost_j), &fit, TraceKind::Fit);
                 t.coherence = None;
                 traces.push(t);
             }
@@ -402,4 +402,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         print!("{}", summary(&result));
     }
     Ok(())
+}
+
+/// A LOES legend label: the case's name, with "LOES" in front unless the name says it already.
+fn loes_label(name: &str) -> String {
+    if name.to_ascii_uppercase().contains("LOES") { name.to_string() } else { format!("LOES {name}") }
 }

@@ -4,7 +4,7 @@
 //! the fidelity table instead: each Table 2 derivative from each inflow model of the eVTOL beside
 //! the paper's, with the percentage difference.
 
-use crate::common::{input, num, print_json};
+use crate::common::{input, lib_ctx, num, print_json};
 use crate::trim::{TrimArgs, load_model, trim_model};
 use idtool_vehicles::registry::Reduction;
 use std::path::PathBuf;
@@ -56,7 +56,7 @@ fn compare_table2(model: &idtool_vehicles::registry::Model, args: &Args) -> anyh
         return Err(input("--compare table2 compares the 8-state hover model and takes no --states, --inputs, --condense, --speed or --alpha"));
     }
     let models = [InflowModel::PetersHe, InflowModel::PittPeters];
-    let fid = fidelity::compare_table2(evtol, &models).map_err(|e| input(format!("{}: {e}", args.model.display())))?;
+    let fid = fidelity::compare_table2(evtol, &models).map_err(lib_ctx(args.model.display()))?;
     let paper_modes = paper::hover_modes(evtol.gravity);
     if args.json {
         let per_model: Vec<serde_json::Value> = fid
@@ -165,7 +165,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         other => return Err(input(format!("--condense {other}: expected 'rotor' or 'none'"))),
     };
     let point = trim_model(&model, &args.model, &args.trim)?;
-    let lin = model.aircraft().linearize(&point, reduction).map_err(|e| input(format!("{}: {e}", args.model.display())))?;
+    let lin = model.aircraft().linearize(&point, reduction).map_err(lib_ctx(args.model.display()))?;
     let mut ss = lin.ss.clone();
     if args.states.is_some() || args.inputs.is_some() {
         // Outputs that are dropped states go with them; the vehicle's other outputs stay.
@@ -173,7 +173,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             Some(keep) => ss.outputs.iter().filter(|o| keep.contains(o) || !ss.states.contains(o)).cloned().collect(),
             None => ss.outputs.clone(),
         };
-        ss = idtool_sim::select(&ss, args.states.as_deref(), args.inputs.as_deref(), Some(&outs)).map_err(|e| input(format!("--states/--inputs: {e}")))?;
+        ss = idtool_sim::select(&ss, args.states.as_deref(), args.inputs.as_deref(), Some(&outs)).map_err(lib_ctx("--states/--inputs"))?;
     }
     let unit = |names: &[String], all: &[String], units: &[String]| -> Vec<String> {
         names.iter().map(|n| all.iter().position(|a| a == n).map(|i| units[i].clone()).unwrap_or_default()).collect()

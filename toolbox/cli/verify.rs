@@ -3,7 +3,7 @@
 //! fitted to — doublets, steps. Numerics in `idtool_ident::verify`; this module loads the files,
 //! prints the metrics and draws measured against predicted.
 
-use crate::common::{input, input_ctx, print_json, read_text, write_atomic};
+use crate::common::{input, input_ctx, lib_ctx, print_json, read_text, write_atomic};
 use crate::identify::load_log;
 use idtool_ident::case::IdentifiedModels;
 use idtool_ident::verify::{Verification, VerifyModel, VerifySettings, verify};
@@ -48,7 +48,7 @@ pub fn load_models(path: &Path) -> anyhow::Result<Vec<VerifyModel>> {
     let text = read_text(path)?;
     let models: IdentifiedModels = serde_json::from_str(&text).map_err(input_ctx(path.display()))?;
     check_models(&models).map_err(|m| input(format!("{}: {m}", path.display())))?;
-    models.verify_models().map_err(input_ctx(path.display()))
+    models.verify_models().map_err(lib_ctx(path.display()))
 }
 
 /// The checks a hand-edited identify JSON needs before its matrices are multiplied: each matrix
@@ -118,7 +118,7 @@ pub fn verify_log(models: &[VerifyModel], log: &Path, columns: Option<&[String]>
         }
     }
     let series = load_log(log, columns, &channels)?;
-    verify(models, &series, settings).map_err(input_ctx(log.display()))
+    verify(models, &series, settings).map_err(lib_ctx(log.display()))
 }
 
 /// The measured-against-predicted figure of a verification: every output the models predict
@@ -140,7 +140,7 @@ pub fn figure(title: &str, v: &Verification) -> anyhow::Result<String> {
     for (name, u) in v.inputs.iter().zip(&v.applied) {
         panels.push(Panel { ylabel: format!("{name} (input)"), lines: vec![Line { label: "applied".into(), y: u.clone(), dashed: false }] });
     }
-    let verdict = if v.warnings.is_empty() { "within the guidelines" } else { "beyond the guidelines" };
+    let verdict = if v.warnings.is_empty() { "within guidelines" } else { "beyond guidelines" };
     let title = format!("{title}: J_RMS {:.3}, TIC {:.3} ({verdict})", v.j_rms, v.tic);
     Ok(time_history_svg(&title, &v.time, &panels)?)
 }
@@ -169,7 +169,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     }
     if let Some(dir) = &args.out {
         for (i, (log, v)) in results.iter().enumerate() {
-            let svg = figure(&format!("VERIFY {}", log.display()), v)?;
+            // The file name, not the path: the title must fit the figure.
+            let name = log.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_else(|| log.display().to_string());
+            let svg = figure(&format!("VERIFY {name}"), v)?;
             write_atomic(&dir.join(format!("verify_{i}.svg")), svg.as_bytes())?;
         }
         let json = serde_json::json!({ "logs": results.iter().map(|(l, v)| serde_json::json!({ "log": l.display().to_string(), "verification": v })).collect::<Vec<_>>() });

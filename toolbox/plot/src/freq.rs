@@ -508,7 +508,8 @@ pub fn nichols_svg(title: &str, traces: &[BodeTrace], marks: &Marks) -> Result<S
         if let Some(gm) = marks.gain_margin_db.filter(|g| g.is_finite()) {
             let c = marks.phase_crossover_rad_s.and_then(phase_at).map(nearest_critical).unwrap_or(c0);
             chart.draw_series(LineSeries::new(vec![(c, 0.0), (c, -gm)], MARK.stroke_width(3)))?;
-            note(&mut chart, &format!("GM = {gm:.1} dB"), (c, -0.5 * gm), 6, 0)?;
+            // Left of the segment: the curve and its frequency labels run to its right.
+            note(&mut chart, &format!("GM = {gm:.1} dB"), (c, -0.5 * gm), -96, -6)?;
         }
         // Labelled frequencies on every trace.
         for (w, label) in &marks.vlines {
