@@ -99,27 +99,45 @@ impl FeedbackView<'_> {
         let inputs: Vec<&str> = d.external_inputs().iter().filter(|e| e.adds_to.is_some()).map(|e| e.name.as_str()).collect();
         let outputs: Vec<&str> = d.outputs().iter().map(String::as_str).collect();
         let ss = d.closed_loop_ss(&inputs, &outputs, idtool_specs::view::DIAGRAM_PADE_ORDER).map_err(|e| SpecError::View(e.to_string()))?;
-        let poles = ss.poles().map_err(|e| SpecError::View(e.to_string()))?;
-        let n = ss.nstates();
-        let scale = ss.a.norm().max(ss.b.norm()).max(1.0);
-        let mut m = DMatrix::<Complex64>::zeros(n, n + ss.ninputs());
-        let kept = poles
-            .into_iter()
-            .filter(|&lambda| {
-                for i in 0..n {
-                    for j in 0..n {
-                        m[(i, j)] = Complex64::new(ss.a[(i, j)], 0.0) - if i == j { lambda } else { Complex64::new(0.0, 0.0) };
-                    }
-                    for j in 0..ss.ninputs() {
-                        m[(i, n + j)] = Complex64::new(ss.b[(i, j)], 0.0);
-                    }
-                }
-                let sv = m.clone().singular_values();
-                sv.min() > 1e-9 * scale
-            })
-            .collect();
-        Ok(kept)
+        controllable_poles(&ss.a, &ss.b).map_err(|e| SpecError::View(e.to_string()))
     }
+}
+
+/// The eigenvalues of A restricted to the subspace controllable from B, sorted by real part.
+/// The controllable subspace is the Krylov space span{B, AB, A²B, …}, built one orthonormal
+/// direction at a time (block Arnoldi, Gram–Schmidt applied twice): a direction whose residual
+/// after orthogonalisation is below 1e-9·max(‖A‖, ‖B‖, 1) adds nothing (the tolerance of the PBH
+/// rank test it replaces). The poles are those of Vᵀ A V for the basis V — one eigenvalue
+/// problem per design instead of one complex SVD per pole.
+fn controllable_poles(a: &DMatrix<f64>, b: &DMatrix<f64>) -> Result<Vec<Complex64>, idtool_lti::LtiError> {
+    let n = a.nrows();
+    let tol = 1e-9 * a.norm().max(b.norm()).max(1.0);
+    let mut basis: Vec<nalgebra::DVector<f64>> = Vec::with_capacity(n);
+    let mut candidates: Vec<nalgebra::DVector<f64>> = (0..b.ncols()).map(|j| b.column(j).into_owned()).collect();
+    while !candidates.is_empty() && basis.len() < n {
+        let first_new = basis.len();
+        for mut w in candidates.drain(..) {
+            for _ in 0..2 {
+                for v in &basis {
+                    let c = v.dot(&w);
+                    w.axpy(-c, v, 1.0);
+                }
+            }
+            let norm = w.norm();
+            if norm > tol && basis.len() < n {
+                basis.push(w / norm);
+            }
+        }
+        candidates = basis[first_new..].iter().map(|v| a * v).collect();
+    }
+    if basis.is_empty() {
+        return Ok(Vec::new());
+    }
+    let v = DMatrix::from_columns(&basis);
+    let ac = v.transpose() * a * &v;
+    let mut poles = idtool_lti::linalg::eigenvalues(&ac)?;
+    poles.sort_by(|x, y| x.re.total_cmp(&y.re).then(x.im.total_cmp(&y.im)));
+    Ok(poles)
 }
 
 impl ClosedLoopView for FeedbackView<'_> {
@@ -137,6 +155,12 @@ impl ClosedLoopView for FeedbackView<'_> {
     }
     fn rate_limit(&self, actuator: &str) -> Option<f64> {
         self.diagram.rate_limit(actuator)
+    }
+    fn closed_loop_batch(&self, sources: &[&str], signals: &[&str], omega: &[f64]) -> Option<Result<idtool_lti::MimoFrd, SpecError>> {
+        self.diagram.closed_loop_batch(sources, signals, omega)
+    }
+    fn is_produced(&self, signal: &str) -> bool {
+        self.diagram.is_produced(signal)
     }
 }
 

@@ -361,6 +361,7 @@ impl SpecSet {
     pub fn grade(&self, lib: &Library, view: &dyn ClosedLoopView, options: Options) -> Result<Vec<Outcome>, SpecError> {
         let specs = self.resolve(lib, view)?;
         let mut g = Grader { view, omega: self.grid.omega(), cache: HashMap::new(), poles: None };
+        g.prefetch(&self.bindings, &specs);
         let mut out = Vec::with_capacity(specs.len());
         for (k, (b, spec)) in self.bindings.iter().zip(&specs).enumerate() {
             out.push(g.grade_binding(&self.file, k, b, spec, options)?);
@@ -394,6 +395,74 @@ fn pilot_key(p: &Option<PilotLoop>) -> Option<(String, u64)> {
 }
 
 impl Grader<'_> {
+    /// Every grid response the set needs without a pilot loop, from one batch solve of the
+    /// closed loop (when the view has one): closed-loop responses directly, and each broken loop
+    /// L_k from the closed loop with an injection e at signal k. With every loop closed the
+    /// readers of k see u = y_k + e, and y_k = −L_k·u, so L_k = −y_k/u = (1 − S_k)/S_k with
+    /// S_k = u/e the input-side sensitivity at k — no loop is cut and nothing is refactored.
+    /// Responses the batch cannot give (a view without one, an error) are left to the
+    /// one-at-a-time path, which reports the error in its usual form.
+    fn prefetch(&mut self, bindings: &[Binding], specs: &[Spec]) {
+        let mut closed: Vec<(String, String)> = Vec::new();
+        let mut broken: Vec<String> = Vec::new();
+        let sig = |s: &Option<String>| s.clone().unwrap_or_default();
+        for (b, spec) in bindings.iter().zip(specs) {
+            for p in &b.points {
+                match spec.measure {
+                    Measure::StabilityMargins | Measure::NicholsLocus | Measure::Crossover => broken.push(sig(&p.loop_at)),
+                    Measure::Bandwidth | Measure::DisturbanceBandwidth | Measure::DisturbancePeak | Measure::ActuatorRms => {
+                        closed.push((sig(&p.input), sig(&p.output)))
+                    }
+                    Measure::ModelFollowing => {
+                        closed.push((sig(&p.input), sig(&p.output)));
+                        if let Some(mo) = &p.model_output {
+                            closed.push((sig(&p.input), mo.clone()));
+                        }
+                    }
+                    Measure::Olop if pilot_of(p).is_none() => {
+                        broken.push(sig(&p.loop_at));
+                        closed.push((sig(&p.input), sig(&p.actuator)));
+                    }
+                    _ => {}
+                }
+            }
+        }
+        if closed.is_empty() && broken.is_empty() {
+            return;
+        }
+        broken.retain(|at| self.view.is_produced(at));
+        let mut sources: Vec<String> = Vec::new();
+        let mut signals: Vec<String> = Vec::new();
+        for (from, to) in closed.iter().map(|(f, t)| (f, t)).chain(broken.iter().map(|at| (at, at))) {
+            if !sources.contains(from) {
+                sources.push(from.clone());
+            }
+            if !signals.contains(to) {
+                signals.push(to.clone());
+            }
+        }
+        let (src, out): (Vec<&str>, Vec<&str>) = (sources.iter().map(String::as_str).collect(), signals.iter().map(String::as_str).collect());
+        let Some(Ok(t)) = self.view.closed_loop_batch(&src, &out, &self.omega) else { return };
+        let col = |name: &str| sources.iter().position(|s| *s == name).expect("collected");
+        let row = |name: &str| signals.iter().position(|s| *s == name).expect("collected");
+        for (from, to) in closed {
+            let (i, j) = (row(&to), col(&from));
+            if let Ok(f) = Frd::new(self.omega.clone(), t.response.iter().map(|m| m[(i, j)]).collect()) {
+                self.cache.entry(Key::Closed(from, to, None)).or_insert(f);
+            }
+        }
+        let one = Complex64::new(1.0, 0.0);
+        for at in broken {
+            let (i, j) = (row(&at), col(&at));
+            let l: Vec<Complex64> = t.response.iter().map(|m| (one - m[(i, j)]) / m[(i, j)]).collect();
+            if l.iter().all(|v| v.is_finite())
+                && let Ok(f) = Frd::new(self.omega.clone(), l)
+            {
+                self.cache.entry(Key::Broken(at, None)).or_insert(f);
+            }
+        }
+    }
+
     fn broken(&mut self, at: &str, pilot: &Option<PilotLoop>) -> Result<&Frd, SpecError> {
         let key = Key::Broken(at.to_string(), pilot_key(pilot));
         if !self.cache.contains_key(&key) {

@@ -7,7 +7,7 @@
 
 use crate::SpecError;
 use idtool_lti::diagram::{Block, Diagram, ExternalInput};
-use idtool_lti::{Complex64, Frd, Ss, connect};
+use idtool_lti::{Complex64, Frd, MimoFrd, Ss, connect};
 use nalgebra::DMatrix;
 
 /// The pilot modelled as a pure gain closing a loop around the closed loop (OLOP, Duda 1997):
@@ -37,6 +37,19 @@ pub trait ClosedLoopView {
     /// The rate limit of the actuator whose output is the signal `actuator` (units of the signal
     /// per second), `None` when that actuator has none.
     fn rate_limit(&self, actuator: &str) -> Option<f64>;
+    /// Closed-loop responses from several sources (external inputs, or produced signals with an
+    /// additive injection there) to several signals (as their readers see them), every loop
+    /// closed, from one solve per frequency. Grading asks for every response a set needs at once
+    /// and derives the broken loops from it (see [`crate::set`]); `None` when the view has no
+    /// batch form (grading then asks one response at a time).
+    fn closed_loop_batch(&self, _sources: &[&str], _signals: &[&str], _omega: &[f64]) -> Option<Result<MimoFrd, SpecError>> {
+        None
+    }
+    /// Whether `signal` is written by a block (a loop can be broken there); false unless the
+    /// view knows.
+    fn is_produced(&self, _signal: &str) -> bool {
+        false
+    }
 }
 
 /// A closed loop given as state-space blocks wired by signal names (every block input named n
@@ -153,5 +166,13 @@ impl ClosedLoopView for Diagram {
 
     fn rate_limit(&self, actuator: &str) -> Option<f64> {
         self.rate_limited_actuators().into_iter().find(|a| a.output == actuator).map(|a| a.rate_limit)
+    }
+
+    fn closed_loop_batch(&self, sources: &[&str], signals: &[&str], omega: &[f64]) -> Option<Result<MimoFrd, SpecError>> {
+        Some(self.closed_loop_mimo(sources, signals, omega).map_err(view_err))
+    }
+
+    fn is_produced(&self, signal: &str) -> bool {
+        self.has_signal(signal) && !self.external_inputs().iter().any(|e| e.name == signal)
     }
 }

@@ -28,3 +28,53 @@ fn the_inner_loop_set_grades_the_hover_diagram() {
     let crs: Vec<f64> = out.iter().filter(|o| o.spec == "CrsMnG2").map(|o| o.points[0].x).collect();
     assert!(crs.iter().all(|w| (3.0..8.0).contains(w)), "{crs:?}");
 }
+
+// The diagram seen only through the one-response-at-a-time methods (no batch form).
+struct OneAtATime<'a>(&'a idtool_lti::Diagram);
+
+impl idtool_specs::ClosedLoopView for OneAtATime<'_> {
+    fn has_signal(&self, name: &str) -> bool {
+        self.0.has_signal(name)
+    }
+    fn broken_loop(&self, at: &str, p: Option<&idtool_specs::PilotLoop>, w: &[f64]) -> Result<idtool_lti::Frd, idtool_specs::SpecError> {
+        self.0.broken_loop(at, p, w)
+    }
+    fn closed_loop(&self, a: &str, b: &str, p: Option<&idtool_specs::PilotLoop>, w: &[f64]) -> Result<idtool_lti::Frd, idtool_specs::SpecError> {
+        self.0.closed_loop(a, b, p, w)
+    }
+    fn poles(&self) -> Result<Vec<idtool_lti::Complex64>, idtool_specs::SpecError> {
+        idtool_specs::ClosedLoopView::poles(self.0)
+    }
+    fn rate_limit(&self, a: &str) -> Option<f64> {
+        self.0.rate_limit(a)
+    }
+}
+
+/// The batch grading (one closed-loop solve per frequency, broken loops from the input-side
+/// sensitivity L = (1 − S)/S) gives the values of the one-response-at-a-time path, where each
+/// broken loop is its own cut interconnection.
+#[test]
+fn batch_grading_equals_one_response_at_a_time() {
+    use idtool_specs::ClosedLoopView;
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let lib = Library::from_dir(&root.join("specs")).unwrap();
+    let d = from_file(&root.join("specs/diagrams/evtol-hover-inner.toml"), &no_vehicles).unwrap();
+    assert!(d.closed_loop_batch(&["phi_cmd"], &["phi"], &[1.0, 2.0]).is_some());
+    assert!(d.is_produced("phi") && !d.is_produced("phi_cmd"));
+    let text = std::fs::read_to_string(root.join("specs/sets/evtol-inner.toml")).unwrap();
+    let set = SpecSet::parse(&text, "specs/sets/evtol-inner.toml").unwrap();
+    let batch = set.grade(&lib, &d, Options::default()).unwrap();
+    let single = set.grade(&lib, &OneAtATime(&d), Options::default()).unwrap();
+    let rel = |a: f64, b: f64| (a - b).abs() / (1.0 + a.abs().max(b.abs()));
+    let mut worst = 0.0f64;
+    for (a, b) in batch.iter().zip(&single) {
+        for (p, q) in a.points.iter().zip(&b.points) {
+            let e = rel(p.x, q.x).max(rel(p.y.unwrap_or(0.0), q.y.unwrap_or(0.0)));
+            println!("{:8} {:8} {:12} {:.3e}", a.spec, a.label, p.label, e);
+            worst = worst.max(e);
+            assert!(e < 1e-6, "{} {} {}: {} {:?} vs {} {:?}", a.spec, a.label, p.label, p.x, p.y, q.x, q.y);
+            assert_eq!(p.grade.level, q.grade.level);
+        }
+    }
+    println!("largest relative difference {worst:.3e}");
+}
