@@ -416,3 +416,43 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     println!("wrote {}", out.display());
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Where one evaluation of the VP inner-loop problem goes (printed; performance is measured,
+    /// not asserted).
+    #[test]
+    fn time_one_evaluation() {
+        let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+        let controller = root.join("models/controllers/evtol-vp-emf.toml");
+        let emf = Emf::from_toml_str(&std::fs::read_to_string(&controller).unwrap()).unwrap();
+        let plant = emf_plant(&controller.parent().unwrap().join(&emf.file.model)).unwrap();
+        let set = SpecSet::parse(&std::fs::read_to_string(root.join("specs/sets/evtol-emf-inner.toml")).unwrap(), "set").unwrap();
+        let library = Library::from_dir(&root.join("specs")).unwrap();
+        let problem = EmfProblem::new(&emf, &plant, Loops::Inner, &library, &set).unwrap();
+        let x = emf.start();
+        let n = 50;
+        let t = std::time::Instant::now();
+        for _ in 0..n {
+            std::hint::black_box(emf.diagram(&plant, &x, Loops::Inner).unwrap());
+        }
+        let build = t.elapsed().as_secs_f64() / n as f64;
+        let d = emf.diagram(&plant, &x, Loops::Inner).unwrap();
+        let t = std::time::Instant::now();
+        for _ in 0..n {
+            std::hint::black_box(FeedbackView { diagram: &d.clone() }.feedback_poles().unwrap());
+        }
+        let poles = t.elapsed().as_secs_f64() / n as f64;
+        let t = std::time::Instant::now();
+        for _ in 0..n {
+            std::hint::black_box(problem.evaluate(&x, 0.0).unwrap());
+        }
+        let eval = t.elapsed().as_secs_f64() / n as f64;
+        println!("diagram {:.3} ms, poles {:.3} ms, evaluation {:.3} ms", build * 1e3, poles * 1e3, eval * 1e3);
+        for s in problem.evaluate(&x, 0.0).unwrap() {
+            println!("{:?} {} {:.3}", s.role, s.label(), s.score);
+        }
+    }
+}

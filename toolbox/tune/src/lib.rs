@@ -39,7 +39,8 @@
 //! let settings = TuneSettings { starts: 2, ..TuneSettings::default() };
 //! let out = Tuner::new(settings).tune(&problem, &|_| {}).unwrap();
 //! assert_eq!(out.status, Status::Converged);
-//! assert!((out.x[0] - 2.0).abs() < 1e-6);
+//! // (k sits the Level-1 tolerance, 1e-6 in score, inside the boundary.)
+//! assert!(out.x[0] > 2.0 && out.x[0] - 2.0 < 1e-5);
 //! // Boundaries can be pushed until k hits its bound: 2(1 + m) = 10 at m = 4 > the search's 100 %.
 //! assert_eq!(out.design_margin.unwrap().margin, 1.0);
 //! ```

@@ -171,8 +171,12 @@ impl Problem for PhaseProblem<'_> {
                 *o = scores[i].score;
             }
         }
+        // The constraints (and the min–max targets, [`crate::tuner`]) sit `tolerance` inside the
+        // Level 1 boundary: an SQP that meets them to its feasibility tolerance then leaves
+        // every score strictly inside Level 1, not on the boundary line (where the chart's
+        // point-in-region test may grade it Level 2).
         for (g, i) in constraints.iter_mut().zip(self.constraint_indices()) {
-            *g = scores[i].score - 1.0;
+            *g = scores[i].score - (1.0 - self.tolerance);
         }
         self.records.borrow_mut().push(Record {
             z: z.to_vec(),

@@ -384,7 +384,7 @@ impl Tuner {
         progress: ProgressFn<'_>,
     ) -> Result<PhaseRun, TuneError> {
         let pp = PhaseProblem::new(problem, layout, phase, margin, self.settings.tolerance);
-        let target = (phase != Phase::Objectives).then_some(1.0);
+        let target = (phase != Phase::Objectives).then_some(1.0 - self.settings.tolerance);
         let sqp = Sqp::new(SqpSettings { target, ..self.settings.sqp.clone() });
         let parameters = problem.parameters();
         let starts = self.settings.starts;
