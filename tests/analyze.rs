@@ -141,7 +141,10 @@ fn delayed_loop_and_state_space_examples() {
     // The delay margin is PM/ω_gc, and adding that delay would put the crossover on −180°.
     let dm = f(&v, "phase_margin_deg").to_radians() / f(&v, "gain_crossover_rad_s");
     assert!(close(f(&v, "delay_margin_s"), dm, 1e-9));
-    assert!(v["closed_loop_stable"].is_null(), "not decided for a loop with a delay");
+    // Decided for a loop with a delay too, from the Nyquist count (PM > 0 at one crossover: stable).
+    assert_eq!(v["closed_loop_stable"], Value::Bool(true));
+    assert_eq!(v["closed_loop_stability"]["method"], "nyquist");
+    assert_eq!(v["closed_loop_stable"], v["closed_loop_stability"]["stable"]);
     assert!(v["all_phase_crossovers_rad_s"].as_array().unwrap().len() > 1, "a delay makes the phase cross −180° − k·360° repeatedly");
     assert!(f(&v, "phase_delay_s") > 0.02, "the 40 ms delay contributes ≈ 20 ms of ADS-33 phase delay");
     let v = analyze_json(&repo().join("models/systems/short_period_ss.toml"));

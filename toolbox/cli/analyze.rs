@@ -57,10 +57,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let bw = hq::bandwidth(&model);
     let bw3 = hq::bandwidth_db(&model, 3.0);
     let zeta_min = hq::minimum_damping(&model);
-    // `closed_loop_stable` keeps its meaning (decided from the rational closed loop, null with a
-    // delay); `closed_loop_stability` also decides delayed loops, by a Nyquist count.
+    // `closed_loop_stable`: from the rational closed loop's poles, or for a loop with a delay from
+    // the Nyquist count (`closed_loop_stability.method` says which); null only when undecided.
     let cl_stability = system_file::closed_loop_stable(&system).ok();
-    let cl_stable = cl_stability.filter(|s| s.method == system_file::StabilityMethod::Poles).map(|s| s.stable);
+    let cl_stable = cl_stability.map(|s| s.stable);
     let omega = model.grid();
     let (lo, hi) = (omega[0], omega[omega.len() - 1]);
 

@@ -372,21 +372,30 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         let svg = idtool_plot::bode_svg(&format!("Broken loop at {at}"), &[trace], &idtool_plot::Marks::default())?;
         write_atomic(&out.join(format!("broken_loop_{at}.svg")), svg.as_bytes())?;
     }
-    write_atomic(&out.join("gains.toml"), gains_toml(&args.controller, &args.loops, &status, margin, &values).as_bytes())?;
 
     let t5 = table5(&outcomes);
+    let gains: BTreeMap<&str, f64> = values.iter().map(|(n, _, v)| (n.as_str(), *v)).collect();
+    let result = serde_json::json!({
+        "status": status,
+        "design_margin": margin,
+        "elapsed_s": num(elapsed),
+        "evaluations": outcome.evaluations,
+        "gains": gains,
+        "specs": outcome_json,
+        "table5_vp": t5.iter().map(|(q, u, ir, pr, iy, py)| serde_json::json!({"quantity": q, "unit": u, "roll": ir, "roll_paper": pr, "yaw": iy, "yaw_paper": py})).collect::<Vec<_>>(),
+        "out": out.display().to_string(),
+    });
+    // The results file (the shared convention): exactly the --json object plus command and
+    // format_version, written before the gains so that a complete gains.toml implies it.
+    let mut file = result.clone();
+    if let Some(map) = file.as_object_mut() {
+        map.insert("command".into(), serde_json::json!("tune"));
+        map.insert("format_version".into(), serde_json::json!(1));
+    }
+    write_atomic(&out.join("tune.json"), serde_json::to_string_pretty(&file)?.as_bytes())?;
+    write_atomic(&out.join("gains.toml"), gains_toml(&args.controller, &args.loops, &status, margin, &values).as_bytes())?;
     if args.json {
-        let gains: BTreeMap<&str, f64> = values.iter().map(|(n, _, v)| (n.as_str(), *v)).collect();
-        print_json(&serde_json::json!({
-            "status": status,
-            "design_margin": margin,
-            "elapsed_s": num(elapsed),
-            "evaluations": outcome.evaluations,
-            "gains": gains,
-            "specs": outcome_json,
-            "table5_vp": t5.iter().map(|(q, u, ir, pr, iy, py)| serde_json::json!({"quantity": q, "unit": u, "roll": ir, "roll_paper": pr, "yaw": iy, "yaw_paper": py})).collect::<Vec<_>>(),
-            "out": out.display().to_string(),
-        }));
+        print_json(&result);
         return Ok(());
     }
     println!("tune {} against {}: {status} in {elapsed:.1} s ({} evaluations)", args.controller.display(), args.specs.display(), outcome.evaluations);

@@ -139,13 +139,16 @@ pub struct HessenbergSolver {
     h: DMatrix<f64>,
     n: usize,
     work: Vec<Complex64>,
+    // max |h_ij|, for the singularity test (computed once, not per solve).
+    h_max: f64,
 }
 
 impl HessenbergSolver {
     /// A solver for the upper Hessenberg matrix `h`.
     pub fn new(h: DMatrix<f64>) -> Self {
         let n = h.nrows();
-        Self { h, n, work: vec![Complex64::new(0.0, 0.0); n * n] }
+        let h_max = h.iter().fold(0.0f64, |acc, v| acc.max(v.abs()));
+        Self { h, n, work: vec![Complex64::new(0.0, 0.0); n * n], h_max }
     }
 
     /// Overwrites `rhs` (n × m, column-major) with X solving (s I − H) X = rhs. Returns false when
@@ -164,7 +167,7 @@ impl HessenbergSolver {
             }
         }
         let w = &mut self.work;
-        let scale = self.h.iter().fold(s.norm(), |acc, v| acc.max(v.abs())).max(f64::MIN_POSITIVE);
+        let scale = self.h_max.max(s.norm()).max(f64::MIN_POSITIVE);
         for k in 0..n {
             if k + 1 < n && w[k + 1 + k * n].norm_sqr() > w[k + k * n].norm_sqr() {
                 for j in k..n {
