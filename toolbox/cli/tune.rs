@@ -103,39 +103,44 @@ impl FeedbackView<'_> {
     }
 }
 
-/// The eigenvalues of A restricted to the subspace controllable from B, sorted by real part.
-/// The controllable subspace is the Krylov space span{B, AB, A²B, …}, built one orthonormal
-/// direction at a time (block Arnoldi, Gram–Schmidt applied twice): a direction whose residual
-/// after orthogonalisation is below 1e-9·max(‖A‖, ‖B‖, 1) adds nothing (the tolerance of the PBH
-/// rank test it replaces). The poles are those of Vᵀ A V for the basis V — one eigenvalue
-/// problem per design instead of one complex SVD per pole.
+/// The modes of (A, B) that pass the PBH rank test rank[A − λI, B] = n (σ_min above
+/// 1e-9·max(‖A‖, ‖B‖, 1)), sorted by real part. The states no chain of nonzero entries reaches
+/// from an input are removed first: the reached set R is closed under A's couplings (A[i, j] = 0
+/// for j ∈ R, i ∉ R), so in R-first order A is block upper triangular and B is zero below R. The
+/// unreached block's modes (the command models, which no disturbance reaches) are exactly
+/// uncontrollable, and for the others rank[A − λI, B] = rank[A_RR − λI, B_R] + n − |R|: the test
+/// runs on the reached block only, fewer and smaller complex SVDs than on the whole loop.
 fn controllable_poles(a: &DMatrix<f64>, b: &DMatrix<f64>) -> Result<Vec<Complex64>, idtool_lti::LtiError> {
     let n = a.nrows();
-    let tol = 1e-9 * a.norm().max(b.norm()).max(1.0);
-    let mut basis: Vec<nalgebra::DVector<f64>> = Vec::with_capacity(n);
-    let mut candidates: Vec<nalgebra::DVector<f64>> = (0..b.ncols()).map(|j| b.column(j).into_owned()).collect();
-    while !candidates.is_empty() && basis.len() < n {
-        let first_new = basis.len();
-        for mut w in candidates.drain(..) {
-            for _ in 0..2 {
-                for v in &basis {
-                    let c = v.dot(&w);
-                    w.axpy(-c, v, 1.0);
-                }
-            }
-            let norm = w.norm();
-            if norm > tol && basis.len() < n {
-                basis.push(w / norm);
+    let mut reached: Vec<bool> = (0..n).map(|i| (0..b.ncols()).any(|j| b[(i, j)] != 0.0)).collect();
+    let mut frontier: Vec<usize> = (0..n).filter(|i| reached[*i]).collect();
+    while let Some(j) = frontier.pop() {
+        for i in 0..n {
+            if !reached[i] && a[(i, j)] != 0.0 {
+                reached[i] = true;
+                frontier.push(i);
             }
         }
-        candidates = basis[first_new..].iter().map(|v| a * v).collect();
     }
-    if basis.is_empty() {
-        return Ok(Vec::new());
-    }
-    let v = DMatrix::from_columns(&basis);
-    let ac = v.transpose() * a * &v;
-    let mut poles = idtool_lti::linalg::eigenvalues(&ac)?;
+    let r: Vec<usize> = (0..n).filter(|i| reached[*i]).collect();
+    let (nr, m) = (r.len(), b.ncols());
+    let arr = DMatrix::from_fn(nr, nr, |i, j| a[(r[i], r[j])]);
+    let scale = a.norm().max(b.norm()).max(1.0);
+    let mut pbh = DMatrix::<Complex64>::zeros(nr, nr + m);
+    let mut poles: Vec<Complex64> = idtool_lti::linalg::eigenvalues(&arr)?
+        .into_iter()
+        .filter(|&lambda| {
+            for i in 0..nr {
+                for j in 0..nr {
+                    pbh[(i, j)] = Complex64::new(arr[(i, j)], 0.0) - if i == j { lambda } else { Complex64::new(0.0, 0.0) };
+                }
+                for j in 0..m {
+                    pbh[(i, nr + j)] = Complex64::new(b[(r[i], j)], 0.0);
+                }
+            }
+            pbh.clone().singular_values().min() > 1e-9 * scale
+        })
+        .collect();
     poles.sort_by(|x, y| x.re.total_cmp(&y.re).then(x.im.total_cmp(&y.im)));
     Ok(poles)
 }
@@ -430,38 +435,61 @@ pub fn run(args: Args) -> anyhow::Result<()> {
 mod tests {
     use super::*;
 
-    /// Where one evaluation of the VP inner-loop problem goes (printed; performance is measured,
-    /// not asserted).
-    #[test]
-    fn time_one_evaluation() {
+    fn start_diagram() -> Diagram {
         let root = Path::new(env!("CARGO_MANIFEST_DIR"));
         let controller = root.join("models/controllers/evtol-vp-emf.toml");
         let emf = Emf::from_toml_str(&std::fs::read_to_string(&controller).unwrap()).unwrap();
         let plant = emf_plant(&controller.parent().unwrap().join(&emf.file.model)).unwrap();
-        let set = SpecSet::parse(&std::fs::read_to_string(root.join("specs/sets/evtol-emf-inner.toml")).unwrap(), "set").unwrap();
-        let library = Library::from_dir(&root.join("specs")).unwrap();
-        let problem = EmfProblem::new(&emf, &plant, Loops::Inner, &library, &set).unwrap();
-        let x = emf.start();
-        let n = 50;
-        let t = std::time::Instant::now();
-        for _ in 0..n {
-            std::hint::black_box(emf.diagram(&plant, &x, Loops::Inner).unwrap());
+        emf.diagram(&plant, &emf.start(), Loops::Inner).unwrap()
+    }
+
+    /// The feedback poles (reached block first) are the modes of the whole loop that pass the PBH
+    /// rank test rank[A − λI, B] = n (the test they replace, one complex SVD per pole), and the
+    /// command models' modes (outside every loop) are left out.
+    #[test]
+    fn feedback_poles_are_the_pbh_controllable_modes() {
+        let d = start_diagram();
+        let inputs: Vec<&str> = d.external_inputs().iter().filter(|e| e.adds_to.is_some()).map(|e| e.name.as_str()).collect();
+        let outputs: Vec<&str> = d.outputs().iter().map(String::as_str).collect();
+        let ss = d.closed_loop_ss(&inputs, &outputs, idtool_specs::view::DIAGRAM_PADE_ORDER).unwrap();
+        let n = ss.nstates();
+        let scale = ss.a.norm().max(ss.b.norm()).max(1.0);
+        let mut pbh: Vec<Complex64> = ss
+            .poles()
+            .unwrap()
+            .into_iter()
+            .filter(|&lambda| {
+                let m = DMatrix::<Complex64>::from_fn(n, n + ss.ninputs(), |i, j| {
+                    if j < n {
+                        Complex64::new(ss.a[(i, j)], 0.0) - if i == j { lambda } else { Complex64::new(0.0, 0.0) }
+                    } else {
+                        Complex64::new(ss.b[(i, j - n)], 0.0)
+                    }
+                });
+                m.singular_values().min() > 1e-9 * scale
+            })
+            .collect();
+        pbh.sort_by(|x, y| x.re.total_cmp(&y.re).then(x.im.total_cmp(&y.im)));
+        let reached = FeedbackView { diagram: &d }.feedback_poles().unwrap();
+        assert!(reached.len() < n, "the command models are outside the loops: {} of {n} modes", reached.len());
+        assert_eq!(reached.len(), pbh.len(), "{reached:?}\nvs\n{pbh:?}");
+        for p in &pbh {
+            let nearest = reached.iter().map(|k| (k - p).norm()).fold(f64::INFINITY, f64::min);
+            assert!(nearest <= 1e-6 * (1.0 + p.norm()), "PBH pole {p} has no match ({nearest:.3e})");
         }
-        let build = t.elapsed().as_secs_f64() / n as f64;
-        let d = emf.diagram(&plant, &x, Loops::Inner).unwrap();
-        let t = std::time::Instant::now();
-        for _ in 0..n {
-            std::hint::black_box(FeedbackView { diagram: &d.clone() }.feedback_poles().unwrap());
-        }
-        let poles = t.elapsed().as_secs_f64() / n as f64;
-        let t = std::time::Instant::now();
-        for _ in 0..n {
-            std::hint::black_box(problem.evaluate(&x, 0.0).unwrap());
-        }
-        let eval = t.elapsed().as_secs_f64() / n as f64;
-        println!("diagram {:.3} ms, poles {:.3} ms, evaluation {:.3} ms", build * 1e3, poles * 1e3, eval * 1e3);
-        for s in problem.evaluate(&x, 0.0).unwrap() {
-            println!("{:?} {} {:.3}", s.role, s.label(), s.score);
-        }
+    }
+
+    /// A diagram with no controllable direction has no feedback poles; a fully controllable
+    /// pair keeps every eigenvalue.
+    #[test]
+    fn controllable_poles_of_small_cases() {
+        let a = DMatrix::from_row_slice(2, 2, &[-1.0, 0.0, 0.0, -2.0]);
+        assert!(controllable_poles(&a, &DMatrix::zeros(2, 1)).unwrap().is_empty());
+        let only_first = controllable_poles(&a, &DMatrix::from_row_slice(2, 1, &[1.0, 0.0])).unwrap();
+        assert_eq!(only_first.len(), 1);
+        assert!((only_first[0] - Complex64::new(-1.0, 0.0)).norm() < 1e-12);
+        let both = controllable_poles(&a, &DMatrix::from_row_slice(2, 1, &[1.0, 1.0])).unwrap();
+        assert_eq!(both.len(), 2);
+        assert!((both[0] - Complex64::new(-2.0, 0.0)).norm() < 1e-12 && (both[1] - Complex64::new(-1.0, 0.0)).norm() < 1e-12);
     }
 }
