@@ -34,3 +34,4 @@ time_it "identify (x8yaw case: FRESPID, LOES, 2-state)" "$bin" identify models/c
 time_it "logs info (PX4 ULog, 900 kB)" "$bin" logs info ../shared/data/external/px4_sample_log_small.ulg --json
 time_it "energetics (default map and pictures)" "$bin" energetics --model models/rfv-energetics.toml -o "$out/energetics"
 time_it "demo (whole chain, report)" "$bin" demo -o "$out/demo"
+time_it "tune (VP EMF inner loop, 1 start, phases + margin)" "$bin" tune --controller models/controllers/evtol-vp-emf.toml --specs specs/sets/evtol-emf-inner.toml -o "$out/tune" --starts 1

@@ -1,8 +1,10 @@
 //! Grading the whole inner-loop set (specs/sets/evtol-inner.toml: 30 bindings, 38 points, 3 axes) on the
 //! three-axis hover diagram (8-state eVTOL plant, PID attitude loops, second-order rate-limited
 //! actuators; 21 states in all): the number an optimiser pays per design evaluation. The goal is
-//! under 5 ms on one core; measured 9.0 ms of CPU per grading (`cargo run --release -p idtool-specs
-//! --example profile` splits it: about 94 % is spent in the diagram's 15 frequency responses).
+//! under 5 ms on one core; measured 3.45 ms of CPU per grading (8.25 ms before the batch solve:
+//! every grid response of the set now comes from one closed-loop solve per frequency, the broken
+//! loops from the input-side sensitivity; `cargo run --release -p idtool-specs --example profile`
+//! prints the CPU time per grading).
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use idtool_lti::diagram::file::{from_file, no_vehicles};
