@@ -99,27 +99,50 @@ impl FeedbackView<'_> {
         let inputs: Vec<&str> = d.external_inputs().iter().filter(|e| e.adds_to.is_some()).map(|e| e.name.as_str()).collect();
         let outputs: Vec<&str> = d.outputs().iter().map(String::as_str).collect();
         let ss = d.closed_loop_ss(&inputs, &outputs, idtool_specs::view::DIAGRAM_PADE_ORDER).map_err(|e| SpecError::View(e.to_string()))?;
-        let poles = ss.poles().map_err(|e| SpecError::View(e.to_string()))?;
-        let n = ss.nstates();
-        let scale = ss.a.norm().max(ss.b.norm()).max(1.0);
-        let mut m = DMatrix::<Complex64>::zeros(n, n + ss.ninputs());
-        let kept = poles
-            .into_iter()
-            .filter(|&lambda| {
-                for i in 0..n {
-                    for j in 0..n {
-                        m[(i, j)] = Complex64::new(ss.a[(i, j)], 0.0) - if i == j { lambda } else { Complex64::new(0.0, 0.0) };
-                    }
-                    for j in 0..ss.ninputs() {
-                        m[(i, n + j)] = Complex64::new(ss.b[(i, j)], 0.0);
-                    }
-                }
-                let sv = m.clone().singular_values();
-                sv.min() > 1e-9 * scale
-            })
-            .collect();
-        Ok(kept)
+        controllable_poles(&ss.a, &ss.b).map_err(|e| SpecError::View(e.to_string()))
     }
+}
+
+/// The modes of (A, B) that pass the PBH rank test rank[A − λI, B] = n (σ_min above
+/// 1e-9·max(‖A‖, ‖B‖, 1)), sorted by real part. The states no chain of nonzero entries reaches
+/// from an input are removed first: the reached set R is closed under A's couplings (A[i, j] = 0
+/// for j ∈ R, i ∉ R), so in R-first order A is block upper triangular and B is zero below R. The
+/// unreached block's modes (the command models, which no disturbance reaches) are exactly
+/// uncontrollable, and for the others rank[A − λI, B] = rank[A_RR − λI, B_R] + n − |R|: the test
+/// runs on the reached block only, fewer and smaller complex SVDs than on the whole loop.
+fn controllable_poles(a: &DMatrix<f64>, b: &DMatrix<f64>) -> Result<Vec<Complex64>, idtool_lti::LtiError> {
+    let n = a.nrows();
+    let mut reached: Vec<bool> = (0..n).map(|i| (0..b.ncols()).any(|j| b[(i, j)] != 0.0)).collect();
+    let mut frontier: Vec<usize> = (0..n).filter(|i| reached[*i]).collect();
+    while let Some(j) = frontier.pop() {
+        for i in 0..n {
+            if !reached[i] && a[(i, j)] != 0.0 {
+                reached[i] = true;
+                frontier.push(i);
+            }
+        }
+    }
+    let r: Vec<usize> = (0..n).filter(|i| reached[*i]).collect();
+    let (nr, m) = (r.len(), b.ncols());
+    let arr = DMatrix::from_fn(nr, nr, |i, j| a[(r[i], r[j])]);
+    let scale = a.norm().max(b.norm()).max(1.0);
+    let mut pbh = DMatrix::<Complex64>::zeros(nr, nr + m);
+    let mut poles: Vec<Complex64> = idtool_lti::linalg::eigenvalues(&arr)?
+        .into_iter()
+        .filter(|&lambda| {
+            for i in 0..nr {
+                for j in 0..nr {
+                    pbh[(i, j)] = Complex64::new(arr[(i, j)], 0.0) - if i == j { lambda } else { Complex64::new(0.0, 0.0) };
+                }
+                for j in 0..m {
+                    pbh[(i, nr + j)] = Complex64::new(b[(r[i], j)], 0.0);
+                }
+            }
+            pbh.clone().singular_values().min() > 1e-9 * scale
+        })
+        .collect();
+    poles.sort_by(|x, y| x.re.total_cmp(&y.re).then(x.im.total_cmp(&y.im)));
+    Ok(poles)
 }
 
 impl ClosedLoopView for FeedbackView<'_> {
@@ -137,6 +160,12 @@ impl ClosedLoopView for FeedbackView<'_> {
     }
     fn rate_limit(&self, actuator: &str) -> Option<f64> {
         self.diagram.rate_limit(actuator)
+    }
+    fn closed_loop_batch(&self, sources: &[&str], signals: &[&str], omega: &[f64]) -> Option<Result<idtool_lti::MimoFrd, SpecError>> {
+        self.diagram.closed_loop_batch(sources, signals, omega)
+    }
+    fn is_produced(&self, signal: &str) -> bool {
+        self.diagram.is_produced(signal)
     }
 }
 
@@ -348,21 +377,30 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         let svg = idtool_plot::bode_svg(&format!("Broken loop at {at}"), &[trace], &idtool_plot::Marks::default())?;
         write_atomic(&out.join(format!("broken_loop_{at}.svg")), svg.as_bytes())?;
     }
-    write_atomic(&out.join("gains.toml"), gains_toml(&args.controller, &args.loops, &status, margin, &values).as_bytes())?;
 
     let t5 = table5(&outcomes);
+    let gains: BTreeMap<&str, f64> = values.iter().map(|(n, _, v)| (n.as_str(), *v)).collect();
+    let result = serde_json::json!({
+        "status": status,
+        "design_margin": margin,
+        "elapsed_s": num(elapsed),
+        "evaluations": outcome.evaluations,
+        "gains": gains,
+        "specs": outcome_json,
+        "table5_vp": t5.iter().map(|(q, u, ir, pr, iy, py)| serde_json::json!({"quantity": q, "unit": u, "roll": ir, "roll_paper": pr, "yaw": iy, "yaw_paper": py})).collect::<Vec<_>>(),
+        "out": out.display().to_string(),
+    });
+    // The results file (the shared convention): exactly the --json object plus command and
+    // format_version, written before the gains so that a complete gains.toml implies it.
+    let mut file = result.clone();
+    if let Some(map) = file.as_object_mut() {
+        map.insert("command".into(), serde_json::json!("tune"));
+        map.insert("format_version".into(), serde_json::json!(1));
+    }
+    write_atomic(&out.join("tune.json"), serde_json::to_string_pretty(&file)?.as_bytes())?;
+    write_atomic(&out.join("gains.toml"), gains_toml(&args.controller, &args.loops, &status, margin, &values).as_bytes())?;
     if args.json {
-        let gains: BTreeMap<&str, f64> = values.iter().map(|(n, _, v)| (n.as_str(), *v)).collect();
-        print_json(&serde_json::json!({
-            "status": status,
-            "design_margin": margin,
-            "elapsed_s": num(elapsed),
-            "evaluations": outcome.evaluations,
-            "gains": gains,
-            "specs": outcome_json,
-            "table5_vp": t5.iter().map(|(q, u, ir, pr, iy, py)| serde_json::json!({"quantity": q, "unit": u, "roll": ir, "roll_paper": pr, "yaw": iy, "yaw_paper": py})).collect::<Vec<_>>(),
-            "out": out.display().to_string(),
-        }));
+        print_json(&result);
         return Ok(());
     }
     println!("tune {} against {}: {status} in {elapsed:.1} s ({} evaluations)", args.controller.display(), args.specs.display(), outcome.evaluations);
@@ -391,4 +429,67 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     }
     println!("wrote {}", out.display());
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn start_diagram() -> Diagram {
+        let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+        let controller = root.join("models/controllers/evtol-vp-emf.toml");
+        let emf = Emf::from_toml_str(&std::fs::read_to_string(&controller).unwrap()).unwrap();
+        let plant = emf_plant(&controller.parent().unwrap().join(&emf.file.model)).unwrap();
+        emf.diagram(&plant, &emf.start(), Loops::Inner).unwrap()
+    }
+
+    /// The feedback poles (reached block first) are the modes of the whole loop that pass the PBH
+    /// rank test rank[A − λI, B] = n (the test they replace, one complex SVD per pole), and the
+    /// command models' modes (outside every loop) are left out.
+    #[test]
+    fn feedback_poles_are_the_pbh_controllable_modes() {
+        let d = start_diagram();
+        let inputs: Vec<&str> = d.external_inputs().iter().filter(|e| e.adds_to.is_some()).map(|e| e.name.as_str()).collect();
+        let outputs: Vec<&str> = d.outputs().iter().map(String::as_str).collect();
+        let ss = d.closed_loop_ss(&inputs, &outputs, idtool_specs::view::DIAGRAM_PADE_ORDER).unwrap();
+        let n = ss.nstates();
+        let scale = ss.a.norm().max(ss.b.norm()).max(1.0);
+        let mut pbh: Vec<Complex64> = ss
+            .poles()
+            .unwrap()
+            .into_iter()
+            .filter(|&lambda| {
+                let m = DMatrix::<Complex64>::from_fn(n, n + ss.ninputs(), |i, j| {
+                    if j < n {
+                        Complex64::new(ss.a[(i, j)], 0.0) - if i == j { lambda } else { Complex64::new(0.0, 0.0) }
+                    } else {
+                        Complex64::new(ss.b[(i, j - n)], 0.0)
+                    }
+                });
+                m.singular_values().min() > 1e-9 * scale
+            })
+            .collect();
+        pbh.sort_by(|x, y| x.re.total_cmp(&y.re).then(x.im.total_cmp(&y.im)));
+        let reached = FeedbackView { diagram: &d }.feedback_poles().unwrap();
+        assert!(reached.len() < n, "the command models are outside the loops: {} of {n} modes", reached.len());
+        assert_eq!(reached.len(), pbh.len(), "{reached:?}\nvs\n{pbh:?}");
+        for p in &pbh {
+            let nearest = reached.iter().map(|k| (k - p).norm()).fold(f64::INFINITY, f64::min);
+            assert!(nearest <= 1e-6 * (1.0 + p.norm()), "PBH pole {p} has no match ({nearest:.3e})");
+        }
+    }
+
+    /// A diagram with no controllable direction has no feedback poles; a fully controllable
+    /// pair keeps every eigenvalue.
+    #[test]
+    fn controllable_poles_of_small_cases() {
+        let a = DMatrix::from_row_slice(2, 2, &[-1.0, 0.0, 0.0, -2.0]);
+        assert!(controllable_poles(&a, &DMatrix::zeros(2, 1)).unwrap().is_empty());
+        let only_first = controllable_poles(&a, &DMatrix::from_row_slice(2, 1, &[1.0, 0.0])).unwrap();
+        assert_eq!(only_first.len(), 1);
+        assert!((only_first[0] - Complex64::new(-1.0, 0.0)).norm() < 1e-12);
+        let both = controllable_poles(&a, &DMatrix::from_row_slice(2, 1, &[1.0, 1.0])).unwrap();
+        assert_eq!(both.len(), 2);
+        assert!((both[0] - Complex64::new(-2.0, 0.0)).norm() < 1e-12 && (both[1] - Complex64::new(-1.0, 0.0)).norm() < 1e-12);
+    }
 }
