@@ -173,21 +173,58 @@ pub struct EmfPlant {
     pub mixer_gain: [f64; 4],
 }
 
-/// The resolved numbers of one design point.
+/// The resolved numbers of an attitude (ACAH) axis at one design point.
 #[derive(Debug, Clone, Copy, PartialEq)]
-struct Attitude {
-    omega: f64,
-    zeta: f64,
-    kp: f64,
-    ki: f64,
-    kd: f64,
+pub struct AttitudeGains {
+    /// Command-model natural frequency ω (rad/s).
+    pub omega: f64,
+    /// Command-model damping ζ (-).
+    pub zeta: f64,
+    /// Attitude-error gain (1/s²).
+    pub kp: f64,
+    /// Integral gain (1/s³).
+    pub ki: f64,
+    /// Rate-error gain (1/s).
+    pub kd: f64,
 }
 
+/// The resolved numbers of a rate-command axis at one design point.
 #[derive(Debug, Clone, Copy, PartialEq)]
-struct Rate {
-    tau: f64,
-    kp: f64,
-    ki: f64,
+pub struct RateGains {
+    /// Command-model time constant τ (s).
+    pub tau: f64,
+    /// Rate-error gain (1/s).
+    pub kp: f64,
+    /// Integral gain (1/s²).
+    pub ki: f64,
+}
+
+/// Every number of a design point, resolved: what both the linear diagram ([`Emf::diagram`]) and
+/// the flown controller ([`crate::emf_flight::EmfFlight`]) are built from.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct EmfGains {
+    /// Roll attitude.
+    pub roll: AttitudeGains,
+    /// Pitch attitude (the roll gains when the file says `same_as = "roll"`).
+    pub pitch: AttitudeGains,
+    /// Yaw rate (P on the rate error, I on the heading error).
+    pub yaw: RateGains,
+    /// Vertical velocity.
+    pub heave: RateGains,
+    /// Longitudinal velocity (outer loop), when the file has it.
+    pub u: Option<RateGains>,
+    /// Lateral velocity (outer loop), when the file has it.
+    pub v: Option<RateGains>,
+    /// Loop computation and sensor delay (s).
+    pub delay_s: f64,
+    /// Sample rate of the flown controller (Hz).
+    pub sample_rate_hz: f64,
+}
+
+/// The delay through which the command models reach the model-following error: the loop delay
+/// plus the actuator's equivalent delay 2ζ/ωₙ, so that feedback does not fight the feedforward.
+pub fn sync_delay(delay_s: f64, actuator: &SecondOrderActuator) -> f64 {
+    delay_s + 2.0 * actuator.zeta / actuator.omega_n
 }
 
 /// An EMF design: its file and its design parameters in a fixed order.
@@ -293,9 +330,9 @@ impl Emf {
         }
     }
 
-    fn attitude(&self, x: &[f64], axis: &str, a: &AttitudeAxisFile) -> Attitude {
+    fn attitude(&self, x: &[f64], axis: &str, a: &AttitudeAxisFile) -> AttitudeGains {
         let v = |n: &str, p: &Param| self.value(x, &format!("{axis}.{n}"), p);
-        Attitude {
+        AttitudeGains {
             omega: v("omega_cmd_rad_s", &a.omega_cmd_rad_s),
             zeta: v("zeta_cmd", &a.zeta_cmd),
             kp: v("kp", &a.kp),
@@ -304,9 +341,32 @@ impl Emf {
         }
     }
 
-    fn rate(&self, x: &[f64], axis: &str, a: &RateAxisFile) -> Rate {
+    fn rate(&self, x: &[f64], axis: &str, a: &RateAxisFile) -> RateGains {
         let v = |n: &str, p: &Param| self.value(x, &format!("{axis}.{n}"), p);
-        Rate { tau: v("tau_cmd_s", &a.tau_cmd_s), kp: v("kp", &a.kp), ki: v("ki", &a.ki) }
+        RateGains { tau: v("tau_cmd_s", &a.tau_cmd_s), kp: v("kp", &a.kp), ki: v("ki", &a.ki) }
+    }
+
+    /// The resolved numbers at design `x` (one value per design parameter, in order).
+    pub fn gains(&self, x: &[f64]) -> Result<EmfGains, EmfError> {
+        if x.len() != self.parameters.len() {
+            return Err(field("design", format!("expected {} design parameters, found {}", self.parameters.len(), x.len())));
+        }
+        let f = &self.file;
+        let roll = self.attitude(x, "roll", &f.roll);
+        let pitch = match &f.pitch.own {
+            Some(a) => self.attitude(x, "pitch", a),
+            None => roll,
+        };
+        Ok(EmfGains {
+            roll,
+            pitch,
+            yaw: self.rate(x, "yaw", &f.yaw),
+            heave: self.rate(x, "heave", &f.heave),
+            u: f.u.as_ref().map(|a| self.rate(x, "u", a)),
+            v: f.v.as_ref().map(|a| self.rate(x, "v", a)),
+            delay_s: f.delay_s,
+            sample_rate_hz: f.sample_rate_hz,
+        })
     }
 
     /// The named value of every design parameter and fixed number at design `x`, in file order
@@ -363,20 +423,11 @@ impl Emf {
     /// actuator positions `theta1s theta1c theta0d theta0`; plant outputs `u v w p q r phi theta
     /// psi`; command-model outputs `<axis>_model` (φ_m, θ_m, r_m, w_m, u_m, v_m).
     pub fn diagram(&self, plant: &EmfPlant, x: &[f64], loops: Loops) -> Result<Diagram, EmfError> {
-        if x.len() != self.parameters.len() {
-            return Err(field("design", format!("expected {} design parameters, found {}", self.parameters.len(), x.len())));
-        }
+        let EmfGains { roll, pitch, yaw, heave, .. } = self.gains(x)?;
         let p = PlantDerivatives::of(&plant.ss)?;
         let f = &self.file;
-        let roll = self.attitude(x, "roll", &f.roll);
-        let pitch = match &f.pitch.own {
-            Some(a) => self.attitude(x, "pitch", a),
-            None => roll,
-        };
-        let yaw = self.rate(x, "yaw", &f.yaw);
-        let heave = self.rate(x, "heave", &f.heave);
         let act = plant.actuator;
-        let tau_sync = f.delay_s + 2.0 * act.zeta / act.omega_n;
+        let tau_sync = sync_delay(f.delay_s, &act);
 
         let mut blocks = Vec::new();
         let mut external = Vec::new();
@@ -434,6 +485,43 @@ impl Emf {
             outputs.extend(["u", "v", "phi_cmd", "theta_cmd"].map(String::from));
         }
         Ok(Diagram::new(blocks, external, outputs)?)
+    }
+}
+
+/// A gains file (`gains.toml`, written by `idtool tune`): the controller it was tuned for and
+/// the named values of its design. Fields other helpers add are ignored.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+pub struct GainsFile {
+    /// Path of the controller file, as given to `idtool tune`.
+    pub controller: String,
+    /// `"emf"`.
+    pub kind: String,
+    /// Which loops were tuned (`inner`, `outer`, `both`).
+    #[serde(rename = "loop")]
+    pub loops: Option<String>,
+    /// The tune's status.
+    pub status: Option<String>,
+    /// Design margin reached (-).
+    pub design_margin: Option<f64>,
+    /// `"axis.param" = value`.
+    pub values: std::collections::BTreeMap<String, f64>,
+}
+
+impl GainsFile {
+    /// Reads a gains file's text.
+    pub fn from_toml_str(text: &str) -> Result<Self, EmfError> {
+        let g: GainsFile = toml::from_str(text).map_err(|e| {
+            let line = e.span().map(|s| text[..s.start].matches('\n').count() + 1);
+            let msg = e.message().replace('\n', " ");
+            EmfError::Syntax(match line {
+                Some(l) => format!("line {l}: {msg}"),
+                None => msg,
+            })
+        })?;
+        if g.kind != "emf" {
+            return Err(field("kind", format!("expected \"emf\", found \"{}\"", g.kind)));
+        }
+        Ok(g)
     }
 }
 
@@ -525,7 +613,7 @@ fn attitude_axis(
     control: &str,
     damping: f64,
     sensitivity: f64,
-    g: Attitude,
+    g: AttitudeGains,
     tau_sync: f64,
 ) -> Result<(), DiagramError> {
     let cmd = format!("{angle}_cmd");
@@ -560,7 +648,7 @@ fn rate_axis(
     output: &str,
     damping: f64,
     sensitivity: f64,
-    g: Rate,
+    g: RateGains,
     tau_sync: f64,
 ) -> Result<(), DiagramError> {
     let cmd = format!("{y}_cmd");

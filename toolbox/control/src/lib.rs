@@ -9,6 +9,7 @@
 
 pub mod allocation;
 pub mod emf;
+pub mod emf_flight;
 pub mod esc;
 pub mod interval;
 pub mod sampled;
