@@ -12,6 +12,7 @@ pub mod emf;
 pub mod emf_flight;
 pub mod esc;
 pub mod interval;
+pub mod manoeuvre;
 pub mod sampled;
 pub mod smc;
 pub mod srfv_tracking;

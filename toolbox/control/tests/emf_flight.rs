@@ -153,3 +153,45 @@ fn nonlinear_flight_agrees_with_the_linear_prediction() {
         }
     }
 }
+
+#[test]
+fn manoeuvre_file_flies_and_every_motor_balances_its_energy() {
+    use idtool_control::manoeuvre::{DriveRun, ManoeuvreFile};
+    let s = setup();
+    let gains = s.emf.gains(&s.x).unwrap();
+    let file = ManoeuvreFile::from_toml_str(&std::fs::read_to_string(repo().join("models/manoeuvres/evtol-paper.toml")).unwrap()).unwrap();
+    let dt = 1.0 / s.model.file.simulation.log_rate_hz;
+    let hover_current = s.trim.value("I1").unwrap();
+    for m in &file.manoeuvre {
+        let (time, values) = m.samples(dt);
+        let sched = Schedule::new(time, vec![(m.channel.clone(), values)], Interpolation::ZeroOrderHold).unwrap();
+        let run = fly_evtol(&s.model, &s.plant, &s.trim, gains, &sched, m.duration_s).unwrap();
+        assert!(run.stop.is_finished(), "{}: {}", m.name, run.stop);
+        let drive = DriveRun::from_log(&run.log).unwrap();
+        let summary = drive.summary(s.model.rm).unwrap();
+        for ms in &summary.motors {
+            // V = R i + K_e Ω and Q = K_e i (Eq. 2, L → 0): V·i = Q·Ω + i²R at every sample, so the
+            // integrals agree to rounding; a mislabelled or mistimed record breaks it.
+            assert!(ms.energy.relative_residual().abs() < 1e-9, "{} motor {}: {:?}", m.name, ms.motor, ms.energy);
+            assert!((ms.hover_current_a - hover_current).abs() < 1e-6 * hover_current, "{}: starts at hover", m.name);
+            assert!(ms.peaks.current.value >= hover_current * (1.0 - 1e-9));
+            eprintln!(
+                "{:<20} motor {} peak I {:7.1} A at {:5.2} s ({}), Q {:6.1} N·m ({}), P {:6.1} kW; ΔI {:6.1} A",
+                m.name,
+                ms.motor,
+                ms.peaks.current.value,
+                ms.peaks.current.time_s,
+                ms.current_axis,
+                ms.peaks.torque.value,
+                ms.torque_axis,
+                ms.peaks.electrical_power.value / 1e3,
+                ms.current_increment.value
+            );
+        }
+        // The manoeuvre's own axis sets the largest current excursion.
+        let worst = summary.motors.iter().max_by(|a, b| a.current_increment.value.total_cmp(&b.current_increment.value)).unwrap();
+        let j = drive.time.iter().position(|&t| t == worst.current_increment.time_s).unwrap();
+        assert_eq!(drive.axis_at(j), m.axis(), "{}: the largest current excursion is on the {} axis", m.name, drive.axis_at(j));
+        eprintln!("{:<20} total power peak {:.1} kW ({})", m.name, summary.total_power.value / 1e3, summary.power_axis);
+    }
+}
