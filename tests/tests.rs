@@ -12,3 +12,4 @@ mod identify;
 mod logs;
 mod rolling;
 mod sim;
+mod size;

@@ -16,6 +16,7 @@ mod linearize;
 mod logs;
 mod plant;
 mod simulate;
+mod size;
 mod sweep;
 mod trim;
 mod tune;
@@ -59,6 +60,8 @@ enum Command {
     Demo(demo::Args),
     /// Optimise a controller's gains against a spec set (CONDUIT phases: hard, soft, objectives; design margin).
     Tune(tune::Args),
+    /// Fly the design manoeuvres on the nonlinear eVTOL and size motors and batteries (Tables 8, 9).
+    Size(size::Args),
 }
 
 fn run(cli: Cli) -> anyhow::Result<()> {
@@ -75,6 +78,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Energetics(args) => energetics::run(args),
         Command::Demo(args) => demo::run(args),
         Command::Tune(args) => tune::run(args),
+        Command::Size(args) => size::run(args),
     }
 }
 

@@ -32,6 +32,7 @@
 #![deny(missing_docs)]
 
 mod axis;
+mod bars;
 mod draw;
 mod error;
 mod freq;
@@ -40,6 +41,7 @@ mod lines;
 mod map;
 
 pub use axis::{Axis, log_decades, log_minor};
+pub use bars::bar_svg;
 pub use error::PlotError;
 pub use freq::{BodeTrace, Marks, TraceKind, bode_svg, nichols_svg};
 pub use level_chart::{LevelArea, LevelAxis, LevelChart, LevelPoint, level_chart_svg};

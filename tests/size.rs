@@ -1,0 +1,130 @@
+//! `idtool size`: the design manoeuvres flown on the nonlinear eVTOL, motor and battery sizing in
+//! the paper's Table 8 / Table 9 layout, the cant study; bad input exits 2 and writes nothing.
+//! Gains come from the committed gains files (`models/gains/`), which tuned ones replace.
+
+use crate::util::idtool;
+
+fn size_json(args: &[&str]) -> (serde_json::Value, serde_json::Value) {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("size");
+    let o = idtool().args(args).args(["--json", "-o"]).arg(&out).output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let printed: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let saved: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("size.json")).unwrap()).unwrap();
+    (printed, saved)
+}
+
+const VP: [&str; 6] =
+    ["--model", "models/nasa-quad-vp.toml", "--gains", "models/gains/evtol-vp-start.toml", "--manoeuvres", "models/manoeuvres/evtol-paper.toml"];
+
+#[test]
+fn vp_sizing_follows_the_chain_and_the_formulas() {
+    let mut args = vec!["size"];
+    args.extend(VP);
+    let (r, saved) = size_json(&args);
+    assert_eq!(saved["command"], "size");
+    assert_eq!(saved["format_version"], 1);
+    assert_eq!(saved["table8"], r["table8"]);
+    // NDARC in lb and ft·lbf, battery at 3 C and 400 Wh/kg (sizing crate oracles: 433.4 N·m → 25.2 kg).
+    let q = r["table8"]["peak_torque_nm"]["idtool"].as_f64().unwrap();
+    let kg = r["table8"]["motor_mass_kg"]["idtool"].as_f64().unwrap();
+    assert!((kg - 0.3928 * (q / (0.3048 * 4.4482216152605)).powf(0.8587) * 0.45359237).abs() < 1e-9);
+    let p = r["table9"]["peak_power_kw"]["idtool"].as_f64().unwrap();
+    assert!((r["table9"]["battery_mass_for_power_kg"]["idtool"].as_f64().unwrap() - p / 1.2).abs() < 1e-9);
+    // Paper conclusion 3: yaw sets the peak current (and torque) of the direct drive without cant.
+    assert_eq!(r["table8"]["axis"], "yaw");
+    // Battery for power below the battery for range (paper §7).
+    assert_eq!(r["table9"]["battery_limited_by"], "energy");
+    for run in r["runs"].as_array().unwrap() {
+        assert_eq!(run["finished"], true, "{}", run["name"]);
+        for m in run["motors"].as_array().unwrap() {
+            let e = &m["energy"];
+            let (el, sh, cu) = (e["electrical_j"].as_f64().unwrap(), e["shaft_j"].as_f64().unwrap(), e["copper_j"].as_f64().unwrap());
+            assert!((el - sh - cu).abs() < 1e-9 * el, "{}: energy balance {e}", run["name"]);
+        }
+        // TIC ≤ 0.25 on attitude and rate for the pilot inputs (issue 10 §6).
+        if ["roll-doublet", "yaw-step"].contains(&run["name"].as_str().unwrap()) {
+            for (o, t) in run["tic"].as_object().unwrap() {
+                assert!(t.as_f64().unwrap() <= 0.25, "{} {o}: TIC {t}", run["name"]);
+            }
+        }
+    }
+}
+
+fn yaw_current_increment(r: &serde_json::Value) -> f64 {
+    let run = r["runs"].as_array().unwrap().iter().find(|x| x["name"] == "yaw-step").unwrap();
+    run["motors"].as_array().unwrap().iter().map(|m| m["current_increment"]["value"].as_f64().unwrap()).fold(0.0, f64::max)
+}
+
+#[test]
+fn cant_study_reproduces_the_papers_vp_conclusions() {
+    let (r, saved) = size_json(&["size", "--study", "models/studies/evtol-cant.toml"]);
+    assert_eq!(saved["command"], "size");
+    let c = r["configurations"].as_array().unwrap();
+    let (flat, canted) = (&c[0]["size"], &c[1]["size"]);
+    assert_eq!((flat["cant_deg"].as_f64(), canted["cant_deg"].as_f64()), (Some(0.0), Some(15.0)));
+    // Cant cuts VP yaw current by roughly 90 % (paper §6: 22 A canted).
+    let cut = 1.0 - yaw_current_increment(canted) / yaw_current_increment(flat);
+    assert!((0.8..=0.97).contains(&cut), "yaw current cut by {:.0} %", 100.0 * cut);
+    // VP with cant has the lighter motors, and yaw still sets its peak torque (Table 8).
+    let kg = |s: &serde_json::Value| s["table8"]["motor_mass_kg"]["idtool"].as_f64().unwrap();
+    assert!(kg(canted) < kg(flat));
+    assert_eq!(canted["table8"]["axis"], "yaw");
+    // With cant, heave sets peak power (Table 9; without cant idtool's untuned yaw step does).
+    assert_eq!(canted["table9"]["axis"], "heave");
+    for s in [flat, canted] {
+        assert_eq!(s["table9"]["battery_limited_by"], "energy");
+    }
+}
+
+#[test]
+fn bad_size_input_exits_2_and_writes_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let repo = crate::util::repo();
+    let man = std::fs::read_to_string(repo.join("models/manoeuvres/evtol-paper.toml")).unwrap();
+    let bad_channel = dir.path().join("bad-channel.toml");
+    std::fs::write(&bad_channel, man.replacen("channel = \"phi_cmd\"", "channel = \"u_cmd\"", 1)).unwrap();
+    let sizing = std::fs::read_to_string(repo.join("models/sizing/evtol-paper.toml")).unwrap();
+    let no_c_rate = dir.path().join("no-c-rate.toml");
+    std::fs::write(&no_c_rate, sizing.lines().filter(|l| !l.starts_with("c_rate_per_h")).collect::<Vec<_>>().join("\n")).unwrap();
+    let out = dir.path().join("out");
+    let cases: [(Vec<String>, &str); 3] = [
+        (
+            vec!["--model", "models/nasa-quad-vp.toml", "--gains", "models/gains/evtol-vp-start.toml", "--manoeuvres", bad_channel.to_str().unwrap()]
+                .into_iter()
+                .map(String::from)
+                .collect(),
+            "channel: the controller has no channel \"u_cmd\"",
+        ),
+        (
+            vec![
+                "--model",
+                "models/nasa-quad-vp-cant15.toml",
+                "--gains",
+                "models/gains/evtol-vp-start.toml",
+                "--manoeuvres",
+                "models/manoeuvres/evtol-paper.toml",
+            ]
+            .into_iter()
+            .map(String::from)
+            .collect(),
+            "the gains are for",
+        ),
+        (
+            {
+                let mut v: Vec<String> = VP.iter().map(|s| s.to_string()).collect();
+                v.extend(["--sizing".to_string(), no_c_rate.to_str().unwrap().to_string()]);
+                v
+            },
+            "c_rate_per_h",
+        ),
+    ];
+    for (args, expect) in cases {
+        let o = idtool().arg("size").args(&args).arg("-o").arg(&out).output().unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+        assert!(err.contains(expect), "{args:?}: {err}");
+        assert_eq!(err.trim().lines().count(), 1, "one message: {err}");
+        assert!(!out.exists(), "{args:?} wrote {}", out.display());
+    }
+}
