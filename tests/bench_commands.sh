@@ -34,3 +34,5 @@ time_it "identify (x8yaw case: FRESPID, LOES, 2-state)" "$bin" identify models/c
 time_it "logs info (PX4 ULog, 900 kB)" "$bin" logs info ../shared/data/external/px4_sample_log_small.ulg --json
 time_it "energetics (default map and pictures)" "$bin" energetics --model models/rfv-energetics.toml -o "$out/energetics"
 time_it "demo (whole chain, report)" "$bin" demo -o "$out/demo"
+time_it "size (VP, the six paper manoeuvres, 42 s flown)" "$bin" size --model models/nasa-quad-vp.toml --gains models/gains/evtol-vp-start.toml --manoeuvres models/manoeuvres/evtol-paper.toml -o "$out/size"
+time_it "size --study (VP, cant 0 and 15 deg)" "$bin" size --study models/studies/evtol-cant.toml -o "$out/study"

@@ -1,0 +1,41 @@
+//! Benchmark of one design manoeuvre flown with the sampled EMF on the nonlinear eVTOL (issue 11
+//! goal: ≥ 500× real time): the 8 s 10° roll doublet and the 6 s 20°/s yaw step of
+//! `models/manoeuvres/evtol-paper.toml` with the gains of `models/gains/evtol-vp-start.toml`
+//! (Peters–He inflow, 100 Hz RK4 and controller). Trim and linearisation are done once, outside.
+//! Run: `cargo bench -p idtool-control --bench manoeuvre`.
+
+use criterion::{Criterion, criterion_group, criterion_main};
+use idtool_control::emf::{Emf, GainsFile};
+use idtool_control::emf_flight::{evtol_plant, fly_evtol};
+use idtool_control::manoeuvre::ManoeuvreFile;
+use idtool_sim::{Interpolation, Schedule};
+use idtool_vehicles::registry::Model;
+use std::hint::black_box;
+
+fn text(path: &str) -> String {
+    std::fs::read_to_string(format!("{}/../../{path}", env!("CARGO_MANIFEST_DIR"))).expect("file")
+}
+
+fn bench_manoeuvres(c: &mut Criterion) {
+    let Model::Evtol(model) = Model::from_toml_str(&text("models/nasa-quad-vp.toml")).expect("model") else { panic!("not an eVTOL") };
+    let gains = GainsFile::from_toml_str(&text("models/gains/evtol-vp-start.toml")).expect("gains");
+    let emf = Emf::from_toml_str(&text(&gains.controller)).expect("controller");
+    let x = emf.design_from_values(&gains.values).expect("design");
+    let g = emf.gains(&x).expect("gains");
+    let (plant, trim) = evtol_plant(&model).expect("plant");
+    let file = ManoeuvreFile::from_toml_str(&text("models/manoeuvres/evtol-paper.toml")).expect("manoeuvres");
+    let dt = 1.0 / model.file.simulation.log_rate_hz;
+    let mut group = c.benchmark_group("manoeuvre");
+    group.sample_size(10);
+    for m in file.manoeuvre.iter().filter(|m| m.name == "roll-doublet" || m.name == "yaw-step") {
+        let (time, values) = m.samples(dt);
+        let schedule = Schedule::new(time, vec![(m.channel.clone(), values)], Interpolation::ZeroOrderHold).expect("schedule");
+        group.bench_function(format!("{} ({} s)", m.name, m.duration_s), |b| {
+            b.iter(|| black_box(fly_evtol(&model, &plant, &trim, g, black_box(&schedule), m.duration_s).expect("flight")))
+        });
+    }
+    group.finish();
+}
+
+criterion_group!(benches, bench_manoeuvres);
+criterion_main!(benches);
