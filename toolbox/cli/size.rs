@@ -111,10 +111,10 @@ struct PaperRow {
 fn paper_row(control: Control, cant_deg: f64) -> Option<PaperRow> {
     let row = |torque_nm, axis, motor_kg, fraction, power_kw, battery_kg| Some(PaperRow { torque_nm, axis, motor_kg, fraction, power_kw, battery_kg });
     match (control, cant_deg) {
-        (Control::VariablePitch, c) if c == 0.0 => row(433.4, "yaw", 25.2, 0.177, 56.7, 47.5),
-        (Control::VariablePitch, c) if c == 15.0 => row(205.6, "yaw", 13.3, 0.094, 59.5, 49.6),
-        (Control::VariableRpm, c) if c == 0.0 => row(398.6, "yaw", 23.5, 0.166, 82.3, 68.6),
-        (Control::VariableRpm, c) if c == 15.0 => row(374.9, "roll", 22.3, 0.157, 87.5, 72.9),
+        (Control::VariablePitch, 0.0) => row(433.4, "yaw", 25.2, 0.177, 56.7, 47.5),
+        (Control::VariablePitch, 15.0) => row(205.6, "yaw", 13.3, 0.094, 59.5, 49.6),
+        (Control::VariableRpm, 0.0) => row(398.6, "yaw", 23.5, 0.166, 82.3, 68.6),
+        (Control::VariableRpm, 15.0) => row(374.9, "roll", 22.3, 0.157, 87.5, 72.9),
         _ => None,
     }
 }

@@ -115,7 +115,7 @@ fn nonlinear_flight_agrees_with_the_linear_prediction() {
     let d = s.emf.diagram(&s.plant, &s.x, Loops::Inner).unwrap();
     let dt = 1.0 / s.model.file.simulation.log_rate_hz;
     let deg = std::f64::consts::PI / 180.0;
-    let doublet = |t: f64| {
+    let doublet = move |t: f64| {
         if (1.0..2.0).contains(&t) {
             10.0 * deg
         } else if (2.0..3.0).contains(&t) {
@@ -125,7 +125,8 @@ fn nonlinear_flight_agrees_with_the_linear_prediction() {
         }
     };
     let step = |t: f64, a: f64| if t >= 1.0 { a } else { 0.0 };
-    let cases: [(&str, &str, Box<dyn Fn(f64) -> f64>, Vec<&str>); 3] = [
+    type Input<'a> = Box<dyn Fn(f64) -> f64 + 'a>;
+    let cases: [(&str, &str, Input, Vec<&str>); 3] = [
         ("roll doublet", "phi_cmd", Box::new(doublet), vec!["phi", "p"]),
         ("yaw-rate step", "r_cmd", Box::new(move |t| step(t, 20.0 * deg)), vec!["r", "psi"]),
         ("climb", "w_cmd", Box::new(move |t| step(t, -1.13)), vec!["w"]),
