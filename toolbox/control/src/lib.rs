@@ -9,8 +9,10 @@
 
 pub mod allocation;
 pub mod emf;
+pub mod emf_flight;
 pub mod esc;
 pub mod interval;
+pub mod manoeuvre;
 pub mod sampled;
 pub mod smc;
 pub mod srfv_tracking;
