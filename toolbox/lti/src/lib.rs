@@ -23,6 +23,7 @@
 
 pub mod connect;
 pub mod diagram;
+pub mod discrete;
 pub mod error;
 pub mod frd;
 pub mod hq;

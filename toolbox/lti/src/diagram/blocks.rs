@@ -118,6 +118,10 @@ pub enum BlockKind {
     },
     /// A second-order actuator with limits.
     Actuator(SecondOrderActuator),
+    /// A discrete transfer function run at its sample period ([`crate::discrete`]).
+    Discrete(crate::discrete::DiscreteTf),
+    /// A zero-order hold of sample period T (s) ([`crate::discrete::zoh_response`]).
+    Zoh(f64),
     /// A plant from outside the file (a vehicle model linearised at a trim, an identified or
     /// linearised model in JSON); the text says where it came from.
     Plant(String),
