@@ -1,0 +1,153 @@
+//! The specs re-graded on the exported form: both diagrams graded against one spec set, the
+//! rows compared one by one (value, Level), the rows that lose Level 1 named, and the lowest loop
+//! rate that keeps every spec in Level 1.
+
+use crate::error::{ExportError, numeric};
+use idtool_lti::diagram::Diagram;
+use idtool_lti::{Complex64, Frd};
+use idtool_specs::{ClosedLoopView, Library, Options, Outcome, PilotLoop, SpecError, SpecSet};
+use nalgebra::DMatrix;
+use serde::Serialize;
+
+/// A diagram as the specs see it, its poles restricted to the modes the disturbance inputs
+/// reach (PBH test): command models, the heading model's integrator and a hold's integrator
+/// (cancelled by its (1 − e^(−sT)) zero) lie outside every loop and are not eigenvalues of the
+/// feedback system. The same rule as `idtool tune`'s view, so both grade alike.
+pub struct FeedbackView<'a> {
+    /// The diagram.
+    pub diagram: &'a Diagram,
+}
+
+impl FeedbackView<'_> {
+    /// The feedback system's poles (rad/s).
+    pub fn feedback_poles(&self) -> Result<Vec<Complex64>, SpecError> {
+        let d = self.diagram;
+        let inputs: Vec<&str> = d.external_inputs().iter().filter(|e| e.adds_to.is_some()).map(|e| e.name.as_str()).collect();
+        let outputs: Vec<&str> = d.outputs().iter().map(String::as_str).collect();
+        let ss = d.closed_loop_ss(&inputs, &outputs, idtool_specs::view::DIAGRAM_PADE_ORDER).map_err(|e| SpecError::View(e.to_string()))?;
+        let poles = ss.poles().map_err(|e| SpecError::View(e.to_string()))?;
+        let n = ss.nstates();
+        let scale = ss.a.norm().max(ss.b.norm()).max(1.0);
+        let mut m = DMatrix::<Complex64>::zeros(n, n + ss.ninputs());
+        Ok(poles
+            .into_iter()
+            .filter(|&lambda| {
+                for i in 0..n {
+                    for j in 0..n {
+                        m[(i, j)] = Complex64::new(ss.a[(i, j)], 0.0) - if i == j { lambda } else { Complex64::new(0.0, 0.0) };
+                    }
+                    for j in 0..ss.ninputs() {
+                        m[(i, n + j)] = Complex64::new(ss.b[(i, j)], 0.0);
+                    }
+                }
+                m.clone().singular_values().min() > 1e-9 * scale
+            })
+            .collect())
+    }
+}
+
+impl ClosedLoopView for FeedbackView<'_> {
+    fn has_signal(&self, name: &str) -> bool {
+        self.diagram.has_signal(name)
+    }
+    fn broken_loop(&self, at: &str, pilot: Option<&PilotLoop>, omega: &[f64]) -> Result<Frd, SpecError> {
+        self.diagram.broken_loop(at, pilot, omega)
+    }
+    fn closed_loop(&self, from: &str, to: &str, pilot: Option<&PilotLoop>, omega: &[f64]) -> Result<Frd, SpecError> {
+        self.diagram.closed_loop(from, to, pilot, omega)
+    }
+    fn poles(&self) -> Result<Vec<Complex64>, SpecError> {
+        self.feedback_poles()
+    }
+    fn rate_limit(&self, actuator: &str) -> Option<f64> {
+        self.diagram.rate_limit(actuator)
+    }
+}
+
+/// Grades `d` against `set`.
+pub fn grade(d: &Diagram, library: &Library, set: &SpecSet) -> Result<Vec<Outcome>, ExportError> {
+    set.grade(library, &FeedbackView { diagram: d }, Options { margin: 0.0 }).map_err(numeric)
+}
+
+/// One spec row: the reference (continuous design) beside the exported form.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Row {
+    /// Spec name.
+    pub spec: String,
+    /// Binding label.
+    pub label: String,
+    /// Worst point's x value, reference and exported.
+    pub x_reference: f64,
+    /// Exported form's x.
+    pub x_exported: f64,
+    /// Worst point's y value (2-D charts).
+    pub y_reference: Option<f64>,
+    /// Exported form's y.
+    pub y_exported: Option<f64>,
+    /// Level of the reference.
+    pub level_reference: u8,
+    /// Level of the exported form.
+    pub level_exported: u8,
+    /// Relative change of x, (exported − reference)/|reference|.
+    pub x_change: f64,
+}
+
+impl Row {
+    /// Whether this row was Level 1 and is not any more.
+    pub fn lost_level1(&self) -> bool {
+        self.level_reference == 1 && self.level_exported > 1
+    }
+}
+
+/// The rows of two gradings of the same set.
+pub fn compare(reference: &[Outcome], exported: &[Outcome]) -> Vec<Row> {
+    reference
+        .iter()
+        .zip(exported)
+        .map(|(r, e)| {
+            let (pr, pe) = (&r.points[r.worst], &e.points[e.worst]);
+            Row {
+                spec: r.spec.clone(),
+                label: r.label.clone(),
+                x_reference: pr.x,
+                x_exported: pe.x,
+                y_reference: pr.y,
+                y_exported: pe.y,
+                level_reference: r.level,
+                level_exported: e.level,
+                x_change: if pr.x != 0.0 { (pe.x - pr.x) / pr.x.abs() } else { pe.x - pr.x },
+            }
+        })
+        .collect()
+}
+
+/// Whether every row of a grading is Level 1.
+pub fn all_level1(outcomes: &[Outcome]) -> bool {
+    outcomes.iter().all(|o| o.level == 1)
+}
+
+/// The lowest loop rate in [lo, hi] Hz at which `level1(rate)` holds, by bisection to `tol_hz`
+/// (Level 1 is taken to hold at every rate above one where it holds). `None` when it fails at
+/// `hi`. `level1` returns an error for a rate it rejects (below twice the crossover): that
+/// counts as failing.
+pub fn min_rate(lo: f64, hi: f64, tol_hz: f64, mut level1: impl FnMut(f64) -> Result<bool, ExportError>) -> Result<Option<f64>, ExportError> {
+    let mut ok = |r: f64| -> Result<bool, ExportError> {
+        match level1(r) {
+            Ok(b) => Ok(b),
+            Err(ExportError::Input { .. }) => Ok(false),
+            Err(e) => Err(e),
+        }
+    };
+    if !ok(hi)? {
+        return Ok(None);
+    }
+    if ok(lo)? {
+        return Ok(Some(lo));
+    }
+    let (mut a, mut b) = (lo, hi);
+    while b - a > tol_hz {
+        let m = 0.5 * (a + b);
+        if ok(m)? { b = m } else { a = m }
+    }
+    Ok(Some(b))
+}
