@@ -11,6 +11,7 @@ mod check;
 mod common;
 mod demo;
 mod energetics;
+mod export;
 mod identify;
 mod linearize;
 mod logs;
@@ -59,6 +60,8 @@ enum Command {
     Demo(demo::Args),
     /// Optimise a controller's gains against a spec set (CONDUIT phases: hard, soft, objectives; design margin).
     Tune(tune::Args),
+    /// Firmware gain tables (C header, JSON, PX4 .params, ArduPilot .parm), re-graded on the discretised form.
+    Export(export::Args),
 }
 
 fn run(cli: Cli) -> anyhow::Result<()> {
@@ -75,6 +78,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Energetics(args) => energetics::run(args),
         Command::Demo(args) => demo::run(args),
         Command::Tune(args) => tune::run(args),
+        Command::Export(args) => export::run(args),
     }
 }
 

@@ -57,6 +57,12 @@ pub struct Args {
 /// The vehicle side of an EMF design: hover trim, condensed perturbation model with heading,
 /// and the rotor actuator and mixer of the model file.
 pub fn emf_plant(model_path: &Path) -> anyhow::Result<EmfPlant> {
+    emf_plant_at(model_path, &TrimRequest::default()).map(|(p, _)| p)
+}
+
+/// [`emf_plant`] at the trim `request` (e.g. a forward speed), with the collective actuator's
+/// (min, max) range in rad.
+pub fn emf_plant_at(model_path: &Path, request: &TrimRequest) -> anyhow::Result<(EmfPlant, (f64, f64))> {
     let text = read_text(model_path)?;
     let model = Model::from_toml_str(&text).map_err(input_ctx(model_path.display()))?;
     let Model::Evtol(evtol) = &model else {
@@ -69,9 +75,9 @@ pub fn emf_plant(model_path: &Path) -> anyhow::Result<EmfPlant> {
         )));
     };
     let aircraft = model.aircraft();
-    let trim = aircraft.trim(&TrimRequest::default()).map_err(input_ctx(model_path.display()))?;
+    let trim = aircraft.trim(request).map_err(input_ctx(model_path.display()))?;
     if !trim.status.is_converged() {
-        return Err(input(format!("{}: hover trim did not converge ({:?})", model_path.display(), trim.status)));
+        return Err(input(format!("{}: trim at {} m/s did not converge ({:?})", model_path.display(), request.speed, trim.status)));
     }
     let lm = aircraft.linearize(&trim, Reduction::Condensed).map_err(input_ctx(model_path.display()))?;
     let keep = ["u", "v", "w", "p", "q", "r", "phi", "theta", "psi"];
@@ -81,7 +87,7 @@ pub fn emf_plant(model_path: &Path) -> anyhow::Result<EmfPlant> {
         *g = (0..4).map(|k| evtol.mixer[(k, j)].abs()).fold(0.0, f64::max);
     }
     let actuator = SecondOrderActuator { omega_n: act.omega_n, zeta: act.zeta, rate_limit: Some(act.rate_limit), position_limits: None };
-    Ok(EmfPlant { ss, actuator, mixer_gain })
+    Ok((EmfPlant { ss, actuator, mixer_gain }, (act.min, act.max)))
 }
 
 /// A diagram as the specs see it, with the closed-loop poles restricted to the feedback system:

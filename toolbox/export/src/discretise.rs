@@ -71,7 +71,8 @@ pub fn discretise(d: &Diagram, rate_hz: f64, held: &[&str], loops: &[LoopOf], fo
     let t = 1.0 / rate_hz;
     let mut crossovers = Vec::new();
     for l in loops {
-        if crossovers.iter().any(|(s, _): &(String, f64)| *s == l.loop_at) {
+        // Loops this diagram does not close (the outer loop's in an inner-loop diagram) are skipped.
+        if d.producer(&l.loop_at).is_none() || crossovers.iter().any(|(s, _): &(String, f64)| *s == l.loop_at) {
             continue;
         }
         if let Some(wc) = crossover(d, &l.loop_at)? {

@@ -1,0 +1,445 @@
+//! `idtool export GAINS.toml --format c|json|px4|ardupilot -o FILE`: firmware gain tables from
+//! the gains file `idtool tune` writes. Loads the gains, their controller file and its vehicle
+//! plant; builds the parameter table in the target's form (the EMF itself for C and JSON, the
+//! PX4 or ArduPilot reduction), discretises at the loop rate as that target runs it, re-grades
+//! the spec set on the discretised form row by row, and writes the file atomically (PX4: the
+//! `.params` file and a `param set-default` snippet beside it) with `export.json` in its folder.
+//! Several gains files with `--speeds` make a schedule, graded between its breakpoints.
+
+use crate::common::{input, input_ctx, num, print_json, read_text, write_all_atomic};
+use crate::tune::emf_plant_at;
+use idtool_control::emf::{Emf, EmfPlant, Loops};
+use idtool_export::discretise::{Discretised, Form, LoopOf, discretise};
+use idtool_export::firmware::{Firmware, Version};
+use idtool_export::recheck::{Row, all_level1, compare, grade, min_rate};
+use idtool_export::reduce::{Reduction, reduce};
+use idtool_export::schedule::Schedule;
+use idtool_export::table::{Breakpoints, ParamTable, ParamType, Parameter, Source, design_hash};
+use idtool_export::{ExportError, writers};
+use idtool_lti::diagram::Diagram;
+use idtool_specs::{Library, Outcome, SpecSet};
+use idtool_vehicles::registry::TrimRequest;
+use serde::Deserialize;
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+/// Arguments of `idtool export`.
+#[derive(clap::Args)]
+#[command(after_help = "Forms: c and json export the EMF itself (its blocks by Tustin pre-warped at each loop's crossover);\n\
+px4 reduces the inner loops to MC_*RATE_*/MC_*_P/MPC_Z_VEL_* (forward-Euler integrals), ardupilot to\n\
+ATC_RAT_*/ATC_ANG_*/PSC_* (backward-Euler integrals). Every form is re-graded at the loop rate with the\n\
+zero-order hold; a spec that loses Level 1 is a warning naming it.\n\n\
+Example:\n  idtool export models/controllers/evtol-vp-emf.gains.toml --format px4 --firmware 1.14 -o /tmp/export/evtol.params --check")]
+pub struct Args {
+    /// Gains files (`idtool tune`'s gains.toml); several with --speeds make a schedule.
+    #[arg(required = true)]
+    pub gains: Vec<PathBuf>,
+    /// Output format: c, json, px4, ardupilot.
+    #[arg(long)]
+    pub format: String,
+    /// Loop rate (Hz); default: the controller file's sample_rate_hz.
+    #[arg(long, value_name = "HZ")]
+    pub rate: Option<f64>,
+    /// Firmware version for px4 (1.10–1.16) or ardupilot (Copter 4.0–4.7); default the newest.
+    #[arg(long, value_name = "VERSION")]
+    pub firmware: Option<String>,
+    /// Output file.
+    #[arg(short = 'o', long, value_name = "FILE")]
+    pub out: PathBuf,
+    /// Spec set re-graded on the exported form.
+    #[arg(long, default_value = "specs/sets/evtol-emf-inner.toml")]
+    pub specs: PathBuf,
+    /// Spec library folder (default: `specs/` beside the set's `sets/` folder).
+    #[arg(long)]
+    pub library: Option<PathBuf>,
+    /// Forward speed (m/s) of each gains file's operating point, in order (a schedule's breakpoints).
+    #[arg(long, value_delimiter = ',', value_name = "V1,V2,…")]
+    pub speeds: Vec<f64>,
+    /// Print the re-graded spec table row by row.
+    #[arg(long)]
+    pub check: bool,
+    /// Also find the lowest loop rate (Hz) keeping every spec Level 1.
+    #[arg(long)]
+    pub min_rate: bool,
+    /// Print one JSON object instead of text.
+    #[arg(long)]
+    pub json: bool,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct GainsFile {
+    controller: String,
+    kind: String,
+    #[serde(rename = "loop")]
+    loops: Option<String>,
+    #[allow(dead_code)]
+    status: Option<String>,
+    #[allow(dead_code)]
+    design_margin: Option<f64>,
+    values: BTreeMap<String, f64>,
+}
+
+fn ex(path: &Path) -> impl Fn(ExportError) -> anyhow::Error + '_ {
+    move |e| match e {
+        ExportError::Input { .. } => input(format!("{}: {e}", path.display())),
+        ExportError::Numeric(m) => anyhow::anyhow!("{}: {m}", path.display()),
+    }
+}
+
+struct Design {
+    emf: Emf,
+    x: Vec<f64>,
+    plant: EmfPlant,
+    authority: [f64; 4],
+    loops: Loops,
+    controller: PathBuf,
+}
+
+fn load(path: &Path, speed: f64) -> anyhow::Result<(Design, String)> {
+    let text = read_text(path)?;
+    let g: GainsFile = toml::from_str(&text).map_err(|e| input(format!("{}: {}", path.display(), e.message().replace('\n', " "))))?;
+    if g.kind != "emf" {
+        return Err(input(format!("{}: kind: expected \"emf\" (export reads EMF gains), found \"{}\"", path.display(), g.kind)));
+    }
+    let loops = match g.loops.as_deref().unwrap_or("inner") {
+        "inner" => Loops::Inner,
+        "outer" => Loops::Outer,
+        o => return Err(input(format!("{}: loop: expected inner or outer, found {o}", path.display()))),
+    };
+    let as_given = PathBuf::from(&g.controller);
+    let controller = if as_given.exists() { as_given } else { path.parent().unwrap_or(Path::new(".")).join(&g.controller) };
+    let emf = Emf::from_toml_str(&read_text(&controller)?).map_err(input_ctx(controller.display()))?;
+    let x = emf.design_from_values(&g.values).map_err(|e| input(format!("{}: {e}", path.display())))?;
+    let model = controller.parent().unwrap_or(Path::new(".")).join(&emf.file.model);
+    let (plant, (lo, hi)) = emf_plant_at(&model, &TrimRequest { speed, alpha: None })?;
+    // Unit normalised output = half the collective range on the rotor that moves most.
+    let authority = std::array::from_fn(|k| 0.5 * (hi - lo) / plant.mixer_gain[k].max(f64::MIN_POSITIVE));
+    Ok((Design { emf, x, plant, authority, loops, controller }, text))
+}
+
+const HELD: [&str; 4] = ["theta0_cmd", "theta1s_cmd", "theta1c_cmd", "theta0d_cmd"];
+
+fn loop_map() -> Vec<LoopOf> {
+    [("roll_", "theta1s_cmd"), ("pitch_", "theta1c_cmd"), ("yaw_", "theta0d_cmd"), ("heave_", "theta0_cmd"), ("u_", "theta_cmd"), ("v_", "phi_cmd")]
+        .iter()
+        .map(|(p, l)| LoopOf { prefix: p.to_string(), loop_at: l.to_string() })
+        .collect()
+}
+
+#[derive(Clone, Copy)]
+enum Target {
+    C,
+    Json,
+    Px4(Version),
+    ArduPilot(Version),
+}
+
+impl Target {
+    fn form(&self) -> Form {
+        match self {
+            Target::C | Target::Json => Form::TustinAtCrossover,
+            Target::Px4(_) => Form::ForwardEuler,
+            Target::ArduPilot(_) => Form::BackwardEuler,
+        }
+    }
+    fn version(&self) -> Option<Version> {
+        match self {
+            Target::Px4(v) | Target::ArduPilot(v) => Some(*v),
+            _ => None,
+        }
+    }
+}
+
+/// The continuous reference, the form the target flies (continuous), its reduction if any.
+fn forms(d: &Design, target: Target) -> anyhow::Result<(Diagram, Diagram, Option<Reduction>)> {
+    let reference = d.emf.diagram(&d.plant, &d.x, d.loops).map_err(|e| input(format!("{}: {e}", d.controller.display())))?;
+    match target.version() {
+        None => Ok((reference.clone(), reference, None)),
+        Some(v) => {
+            if d.loops != Loops::Inner {
+                return Err(input("--format: the PX4 and ArduPilot reductions are of the inner loops; export the outer loop as c or json"));
+            }
+            let red = reduce(&d.emf, &d.plant, &d.x, &v, d.authority).map_err(ex(&d.controller))?;
+            Ok((reference, red.diagram.clone(), Some(red)))
+        }
+    }
+}
+
+fn discretised(flown: &Diagram, rate: f64, target: Target) -> Result<Discretised, ExportError> {
+    discretise(flown, rate, &HELD, &loop_map(), target.form())
+}
+
+fn emf_parameters(d: &Design) -> Vec<Parameter> {
+    d.emf
+        .values(&d.x)
+        .into_iter()
+        .map(|(name, unit, value)| {
+            let bounds = d.emf.parameters().iter().find(|p| p.name == name);
+            Parameter {
+                name: name.clone(),
+                ty: ParamType::Float,
+                value,
+                default: bounds.map(|p| p.start),
+                min: bounds.map(|p| p.min),
+                max: bounds.map(|p| p.max),
+                unit,
+                description: format!("EMF {name}"),
+                form: "emf".into(),
+                source: Source { tuned: vec![name], conversion: "identity (acceleration units; 1/L_delta applied after the sum)".into() },
+                table: Vec::new(),
+            }
+        })
+        .collect()
+}
+
+fn rows_json(rows: &[Row]) -> serde_json::Value {
+    serde_json::to_value(rows).unwrap_or_default()
+}
+
+fn levels(outcomes: &[Outcome]) -> Vec<serde_json::Value> {
+    outcomes.iter().map(|o| serde_json::json!({"spec": o.spec, "label": o.label, "level": o.level, "x": num(o.points[o.worst].x)})).collect()
+}
+
+/// Runs `idtool export`.
+pub fn run(args: Args) -> anyhow::Result<()> {
+    let fw_version = |fw: Firmware| -> anyhow::Result<Version> {
+        match &args.firmware {
+            Some(t) => Version::parse(fw, t).map_err(|e| input(e.to_string())),
+            None => Ok(Version::newest(fw)),
+        }
+    };
+    let target = match args.format.as_str() {
+        "c" => Target::C,
+        "json" => Target::Json,
+        "px4" => Target::Px4(fw_version(Firmware::Px4)?),
+        "ardupilot" => Target::ArduPilot(fw_version(Firmware::ArduPilot)?),
+        f => return Err(input(format!("--format {f}: expected c, json, px4 or ardupilot"))),
+    };
+    if args.firmware.is_some() && target.version().is_none() {
+        return Err(input("--firmware: only for --format px4 or ardupilot"));
+    }
+    let scheduled = args.gains.len() > 1;
+    if scheduled && args.speeds.len() != args.gains.len() {
+        return Err(input(format!("--speeds: expected one forward speed per gains file ({} files, {} speeds)", args.gains.len(), args.speeds.len())));
+    }
+    if scheduled && target.version().is_some() {
+        return Err(input("--format: PX4 and ArduPilot have no breakpoint-table form; export a schedule as c or json"));
+    }
+    if !scheduled && args.speeds.len() > 1 {
+        return Err(input("--speeds: one gains file takes at most one speed"));
+    }
+    let set_text = read_text(&args.specs)?;
+    let set = SpecSet::parse(&set_text, &args.specs.display().to_string()).map_err(|e| input(e.to_string()))?;
+    let library_dir =
+        args.library.clone().unwrap_or_else(|| args.specs.parent().and_then(Path::parent).map(Path::to_path_buf).unwrap_or_else(|| PathBuf::from("specs")));
+    let library = Library::from_dir(&library_dir).map_err(|e| input(e.to_string()))?;
+
+    let mut designs = Vec::new();
+    let mut texts = Vec::new();
+    for (k, g) in args.gains.iter().enumerate() {
+        let (d, text) = load(g, args.speeds.get(k).copied().unwrap_or(0.0))?;
+        designs.push(d);
+        texts.push(text);
+    }
+    let first = &designs[0];
+    if designs.iter().any(|d| d.emf.file != first.emf.file) {
+        return Err(input("gains: every gains file of a schedule must be for the same controller file"));
+    }
+    let rate = args.rate.unwrap_or(first.emf.file.sample_rate_hz);
+    let gains0 = &args.gains[0];
+    let bad = |e: String| input(format!("{}: {e}", gains0.display()));
+
+    // Per breakpoint: reference, re-graded exported form, residual of the reduction.
+    let mut per_point = Vec::new();
+    let mut first_disc = None;
+    let mut first_red = None;
+    for (k, d) in designs.iter().enumerate() {
+        let (reference, flown, red) = forms(d, target)?;
+        let disc = discretised(&flown, rate, target).map_err(ex(&args.gains[k]))?;
+        let g_ref = grade(&reference, &library, &set).map_err(|e| bad(e.to_string()))?;
+        let g_disc = grade(&disc.diagram, &library, &set).map_err(|e| bad(e.to_string()))?;
+        let residual = if red.is_some() { Some(compare(&g_ref, &grade(&flown, &library, &set).map_err(|e| bad(e.to_string()))?)) } else { None };
+        per_point.push((compare(&g_ref, &g_disc), residual, g_disc));
+        if k == 0 {
+            first_disc = Some(disc);
+            first_red = red;
+        }
+    }
+    let disc0 = first_disc.expect("one design");
+
+    let mut table = ParamTable {
+        controller: first.controller.display().to_string(),
+        form: match target {
+            Target::C | Target::Json => "emf".into(),
+            Target::Px4(_) => "px4-mc".into(),
+            Target::ArduPilot(_) => "ardupilot-copter".into(),
+        },
+        firmware: target.version().map(|v| v.label()).unwrap_or_else(|| "custom".into()),
+        design_hash: design_hash(texts.concat().as_bytes()),
+        loop_rate_hz: rate,
+        parameters: match &first_red {
+            Some(r) => r.parameters.clone(),
+            None => emf_parameters(first),
+        },
+        breakpoints: None,
+    };
+
+    // Schedule: tables per parameter, graded between breakpoints.
+    let mut between = Vec::new();
+    if scheduled {
+        let sched =
+            Schedule::new(designs.iter().zip(&args.speeds).map(|(d, s)| (*s, d.emf.values(&d.x).into_iter().map(|(n, _, v)| (n, v)).collect())).collect())
+                .map_err(|e| input(e.to_string()))?;
+        for p in table.parameters.iter_mut() {
+            p.table = sched.tables.iter().find(|(n, _)| *n == p.name).map(|(_, t)| t.clone()).unwrap_or_default();
+            p.value = p.table.first().copied().unwrap_or(p.value);
+        }
+        table.breakpoints = Some(Breakpoints {
+            variable: "speed_m_s".into(),
+            unit: "m/s".into(),
+            points: sched.points.clone(),
+            interpolation: "linear".into(),
+            clamping: "clamp".into(),
+        });
+        for x in sched.grading_points(2) {
+            if sched.points.contains(&x) {
+                continue;
+            }
+            let values: BTreeMap<String, f64> = sched.at(x).into_iter().collect();
+            let design = first.emf.design_from_values(&values).map_err(|e| bad(e.to_string()))?;
+            let model = first.controller.parent().unwrap_or(Path::new(".")).join(&first.emf.file.model);
+            let (plant, _) = emf_plant_at(&model, &TrimRequest { speed: x, alpha: None })?;
+            let reference = first.emf.diagram(&plant, &design, first.loops).map_err(|e| bad(e.to_string()))?;
+            let disc = discretised(&reference, rate, target).map_err(ex(gains0))?;
+            let outcomes = grade(&disc.diagram, &library, &set).map_err(|e| bad(e.to_string()))?;
+            between.push((x, outcomes));
+        }
+    }
+
+    let min = if args.min_rate {
+        let (_, flown, _) = forms(first, target)?;
+        min_rate(1.0, rate.max(1000.0), 1.0, |r| {
+            let d = discretised(&flown, r, target)?;
+            Ok(all_level1(&grade(&d.diagram, &library, &set)?))
+        })
+        .map_err(ex(gains0))?
+    } else {
+        None
+    };
+
+    // Writes: the file (and the PX4 snippet), then export.json.
+    let text = match target {
+        Target::C => writers::c_header(&table, &disc0.blocks.iter().map(|b| (b.name.clone(), b.tf.clone())).collect::<Vec<_>>(), env!("CARGO_PKG_VERSION")),
+        Target::Json => String::new(),
+        Target::Px4(_) => writers::qgc_params(&table),
+        Target::ArduPilot(_) => writers::ardupilot_parm(&table),
+    };
+    let rows0 = &per_point[0].0;
+    let lost: Vec<&Row> = per_point.iter().flat_map(|(r, _, _)| r.iter()).filter(|r| r.lost_level1()).collect();
+    let between_lost: Vec<(f64, &Outcome)> = between.iter().flat_map(|(x, o)| o.iter().filter(|o| o.level > 1).map(move |o| (*x, o))).collect();
+    let result = serde_json::json!({
+        "format": args.format,
+        "out": args.out.display().to_string(),
+        "table": table,
+        "discretisation": {
+            "form": format!("{:?}", target.form()),
+            "sample_s": num(1.0 / rate),
+            "hold": "zero-order hold (1 - exp(-sT))/(sT) on every actuator command",
+            "crossovers_rad_s": disc0.crossovers.iter().map(|(s, w)| serde_json::json!({"loop_at": s, "omega_rad_s": num(*w)})).collect::<Vec<_>>(),
+            "blocks": disc0.blocks.iter().map(|b| serde_json::json!({"block": b.name, "method": b.method, "num": b.tf.num, "den": b.tf.den})).collect::<Vec<_>>(),
+        },
+        "recheck": rows_json(rows0),
+        "lost_level1": lost.iter().map(|r| serde_json::json!({"spec": r.spec, "label": r.label})).collect::<Vec<_>>(),
+        "residual": per_point[0].1.as_ref().map(|r| rows_json(r)),
+        "reduction": first_red.as_ref().map(|r| serde_json::to_value(&r.axes).unwrap_or_default()),
+        "levels_per_breakpoint": per_point.iter().enumerate().map(|(k, (_, _, g))| serde_json::json!({"speed_m_s": args.speeds.get(k).copied().unwrap_or(0.0), "levels": levels(g)})).collect::<Vec<_>>(),
+        "between_breakpoints": between.iter().map(|(x, o)| serde_json::json!({"speed_m_s": num(*x), "levels": levels(o)})).collect::<Vec<_>>(),
+        "min_rate_hz": min.map(num),
+        "provenance": {"gains": args.gains.iter().map(|g| g.display().to_string()).collect::<Vec<_>>(), "controller": first.controller.display().to_string(), "specs": args.specs.display().to_string(), "idtool": env!("CARGO_PKG_VERSION")},
+    });
+    let text = if matches!(target, Target::Json) { serde_json::to_string_pretty(&result)? + "\n" } else { text };
+    let mut files = vec![(args.out.clone(), text.into_bytes())];
+    if matches!(target, Target::Px4(_)) {
+        files.push((args.out.with_extension("airframe"), writers::px4_airframe(&table).into_bytes()));
+    }
+    let mut record = result.clone();
+    record["command"] = "export".into();
+    record["format_version"] = 1.into();
+    let dir = args.out.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    files.push((dir.join("export.json"), serde_json::to_string_pretty(&record)?.into_bytes()));
+    if let Some(p) = args.out.parent().filter(|p| !p.as_os_str().is_empty()) {
+        std::fs::create_dir_all(p).map_err(input_ctx(p.display()))?;
+    }
+    write_all_atomic(&files)?;
+
+    for p in &table.parameters {
+        let below = p.min.is_some_and(|m| p.value < m);
+        let above = p.max.is_some_and(|m| p.value > m);
+        if target.version().is_some() && (below || above) {
+            eprintln!(
+                "warning: {} = {} is outside the firmware's range [{}, {}] (the firmware may refuse or clamp it)",
+                p.name,
+                writers::format_value(p, p.value),
+                p.min.map(|v| v.to_string()).unwrap_or_else(|| "-".into()),
+                p.max.map(|v| v.to_string()).unwrap_or_else(|| "-".into())
+            );
+        }
+    }
+    for r in &lost {
+        eprintln!("warning: {} Hz loses Level 1 on {} ({}): Level {} → {}", rate, r.spec, r.label, r.level_reference, r.level_exported);
+    }
+    for (x, o) in &between_lost {
+        eprintln!("warning: between breakpoints, at {x:.3} m/s: {} ({}) is Level {}", o.spec, o.label, o.level);
+    }
+    if args.json {
+        print_json(&result);
+        return Ok(());
+    }
+    println!("export {} → {} ({}, {} Hz, design {})", gains0.display(), args.out.display(), table.firmware, rate, table.design_hash);
+    for (s, w) in &disc0.crossovers {
+        println!("  loop at {s}: crossover {w:.3} rad/s");
+    }
+    if let Some(r) = &first_red {
+        for a in &r.axes {
+            println!("  reduction {}: {}", a.axis, a.note);
+        }
+    }
+    if args.check {
+        println!("\n{:<9} {:<10} {:>12} {:>12} {:>9} {:>6}", "spec", "axis", "continuous", "exported", "change", "Level");
+        for r in rows0 {
+            println!(
+                "{:<9} {:<10} {:>12.4} {:>12.4} {:>8.2}% {:>3}→{}",
+                r.spec,
+                r.label,
+                r.x_reference,
+                r.x_exported,
+                100.0 * r.x_change,
+                r.level_reference,
+                r.level_exported
+            );
+        }
+        if let Some(res) = &per_point[0].1 {
+            println!("\nresidual (idtool design → firmware form, continuous):");
+            for r in res.iter().filter(|r| r.x_change.abs() > 1e-6 || r.level_reference != r.level_exported) {
+                println!(
+                    "{:<9} {:<10} {:>12.4} {:>12.4} {:>8.2}% {:>3}→{}",
+                    r.spec,
+                    r.label,
+                    r.x_reference,
+                    r.x_exported,
+                    100.0 * r.x_change,
+                    r.level_reference,
+                    r.level_exported
+                );
+            }
+        }
+    }
+    if let Some(m) = min {
+        println!("lowest loop rate keeping every spec Level 1: {m:.1} Hz");
+    } else if args.min_rate {
+        println!("no loop rate up to {} Hz keeps every spec Level 1", rate.max(1000.0));
+    }
+    println!("wrote {}", files.iter().map(|(p, _)| p.display().to_string()).collect::<Vec<_>>().join(", "));
+    Ok(())
+}
