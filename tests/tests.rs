@@ -7,6 +7,7 @@ mod bad_input;
 mod check;
 mod demo;
 mod energetics;
+mod export;
 mod help_examples;
 mod identify;
 mod logs;

@@ -27,6 +27,11 @@ impl FeedbackView<'_> {
         let ss = d.closed_loop_ss(&inputs, &outputs, idtool_specs::view::DIAGRAM_PADE_ORDER).map_err(|e| SpecError::View(e.to_string()))?;
         let poles = ss.poles().map_err(|e| SpecError::View(e.to_string()))?;
         let n = ss.nstates();
+        // One-sample delays in Padé form put entries of order 1/T³ into A: balance it (a
+        // similarity, so poles and controllability are unchanged) before the rank test, or a
+        // tolerance relative to ‖A‖ would call slow controllable modes uncontrollable.
+        let (a, b) = balance(ss.a.clone(), ss.b.clone());
+        let ss = idtool_lti::Ss { a, b, ..ss };
         let scale = ss.a.norm().max(ss.b.norm()).max(1.0);
         let mut m = DMatrix::<Complex64>::zeros(n, n + ss.ninputs());
         Ok(poles
@@ -44,6 +49,37 @@ impl FeedbackView<'_> {
             })
             .collect())
     }
+}
+
+/// Osborne's diagonal balancing of A (rows and columns of equal norm, by powers of 2), with
+/// B's rows scaled alike.
+fn balance(mut a: DMatrix<f64>, mut b: DMatrix<f64>) -> (DMatrix<f64>, DMatrix<f64>) {
+    let n = a.nrows();
+    for _ in 0..20 {
+        let mut changed = false;
+        for i in 0..n {
+            let c: f64 = (0..n).filter(|j| *j != i).map(|j| a[(j, i)].abs()).sum();
+            let r: f64 = (0..n).filter(|j| *j != i).map(|j| a[(i, j)].abs()).sum();
+            if c == 0.0 || r == 0.0 {
+                continue;
+            }
+            let f = 2f64.powi(((r / c).log2() / 2.0).round() as i32);
+            if f != 1.0 {
+                changed = true;
+                for j in 0..n {
+                    a[(j, i)] *= f;
+                    a[(i, j)] /= f;
+                }
+                for j in 0..b.ncols() {
+                    b[(i, j)] /= f;
+                }
+            }
+        }
+        if !changed {
+            break;
+        }
+    }
+    (a, b)
 }
 
 impl ClosedLoopView for FeedbackView<'_> {
