@@ -337,7 +337,17 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     };
     let rows0 = &per_point[0].0;
     let lost: Vec<&Row> = per_point.iter().flat_map(|(r, _, _)| r.iter()).filter(|r| r.lost_level1()).collect();
-    let between_lost: Vec<(f64, &Outcome)> = between.iter().flat_map(|(x, o)| o.iter().filter(|o| o.level > 1).map(move |o| (*x, o))).collect();
+    // A loss between breakpoints: a row worse there than at both neighbouring breakpoints.
+    let neighbour_level = |x: f64, k: usize| -> u8 {
+        let pts = &args.speeds;
+        let mut idx: Vec<usize> = (0..pts.len()).collect();
+        idx.sort_by(|a, b| pts[*a].total_cmp(&pts[*b]));
+        let lo = idx.iter().rev().find(|i| pts[**i] <= x).copied().unwrap_or(idx[0]);
+        let hi = idx.iter().find(|i| pts[**i] >= x).copied().unwrap_or(idx[idx.len() - 1]);
+        per_point[lo].2[k].level.max(per_point[hi].2[k].level)
+    };
+    let between_lost: Vec<(f64, &Outcome)> =
+        between.iter().flat_map(|(x, o)| o.iter().enumerate().filter(|(k, o)| o.level > neighbour_level(*x, *k)).map(move |(_, o)| (*x, o))).collect();
     let result = serde_json::json!({
         "format": args.format,
         "out": args.out.display().to_string(),
@@ -354,6 +364,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         "residual": per_point[0].1.as_ref().map(|r| rows_json(r)),
         "reduction": first_red.as_ref().map(|r| serde_json::to_value(&r.axes).unwrap_or_default()),
         "levels_per_breakpoint": per_point.iter().enumerate().map(|(k, (_, _, g))| serde_json::json!({"speed_m_s": args.speeds.get(k).copied().unwrap_or(0.0), "levels": levels(g)})).collect::<Vec<_>>(),
+        "lost_between_breakpoints": between_lost.iter().map(|(x, o)| serde_json::json!({"speed_m_s": num(*x), "spec": o.spec, "label": o.label, "level": o.level})).collect::<Vec<_>>(),
         "between_breakpoints": between.iter().map(|(x, o)| serde_json::json!({"speed_m_s": num(*x), "levels": levels(o)})).collect::<Vec<_>>(),
         "min_rate_hz": min.map(num),
         "provenance": {"gains": args.gains.iter().map(|g| g.display().to_string()).collect::<Vec<_>>(), "controller": first.controller.display().to_string(), "specs": args.specs.display().to_string(), "idtool": env!("CARGO_PKG_VERSION")},
@@ -390,7 +401,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         eprintln!("warning: {} Hz loses Level 1 on {} ({}): Level {} → {}", rate, r.spec, r.label, r.level_reference, r.level_exported);
     }
     for (x, o) in &between_lost {
-        eprintln!("warning: between breakpoints, at {x:.3} m/s: {} ({}) is Level {}", o.spec, o.label, o.level);
+        eprintln!("warning: between breakpoints, at {x:.3} m/s: {} ({}) is Level {}, worse than at the breakpoints beside it", o.spec, o.label, o.level);
     }
     if args.json {
         print_json(&result);

@@ -31,24 +31,55 @@ impl FeedbackView<'_> {
         // similarity, so poles and controllability are unchanged) before the rank test, or a
         // tolerance relative to ‖A‖ would call slow controllable modes uncontrollable.
         let (a, b) = balance(ss.a.clone(), ss.b.clone());
-        let ss = idtool_lti::Ss { a, b, ..ss };
-        let scale = ss.a.norm().max(ss.b.norm()).max(1.0);
-        let mut m = DMatrix::<Complex64>::zeros(n, n + ss.ninputs());
+        // PBH by duality: mode λ is uncontrollable iff the eigenvector v of Aᵀ for λ has Bᵀv = 0.
+        // Aᵀ is brought to Hessenberg form once; each eigenvector is then two steps of inverse
+        // iteration at O(n²), so the test costs O(n³) in all, not an SVD per pole.
+        let (h, q) = idtool_lti::linalg::hessenberg(&a.transpose());
+        let mut solver = idtool_lti::linalg::HessenbergSolver::new(h);
+        let b_norm = b.norm().max(f64::MIN_POSITIVE);
+        let mut y = vec![Complex64::new(0.0, 0.0); n];
         Ok(poles
             .into_iter()
             .filter(|&lambda| {
-                for i in 0..n {
-                    for j in 0..n {
-                        m[(i, j)] = Complex64::new(ss.a[(i, j)], 0.0) - if i == j { lambda } else { Complex64::new(0.0, 0.0) };
-                    }
-                    for j in 0..ss.ninputs() {
-                        m[(i, n + j)] = Complex64::new(ss.b[(i, j)], 0.0);
-                    }
+                if lambda.re > -1e-3 {
+                    // On or near the axis (integrators, holds): the one test that decides
+                    // stability, so the full rank test, on the balanced pair.
+                    return pbh_svd(&a, &b, lambda);
                 }
-                m.clone().singular_values().min() > 1e-9 * scale
+                let shift = lambda + Complex64::new(1.0, 1.0) * 1e-9 * (1.0 + lambda.norm());
+                y.iter_mut().enumerate().for_each(|(k, v)| *v = Complex64::new(1.0 + 0.1 * k as f64, 0.0));
+                for _ in 0..3 {
+                    if !solver.solve_in_place(shift, &mut y, 1) {
+                        return true;
+                    }
+                    let norm = y.iter().map(|v| v.norm_sqr()).sum::<f64>().sqrt();
+                    if !(norm.is_finite() && norm > 0.0) {
+                        return true;
+                    }
+                    y.iter_mut().for_each(|v| *v /= norm);
+                }
+                let v: Vec<Complex64> = (0..n).map(|i| (0..n).map(|k| y[k] * q[(i, k)]).sum()).collect();
+                let bv: f64 = (0..b.ncols()).map(|j| (0..n).map(|i| v[i] * b[(i, j)]).sum::<Complex64>().norm_sqr()).sum::<f64>().sqrt();
+                bv > 1e-8 * b_norm
             })
             .collect())
     }
+}
+
+// Whether mode λ is controllable: the smallest singular value of [A − λI, B] above 1e-9·scale.
+fn pbh_svd(a: &DMatrix<f64>, b: &DMatrix<f64>, lambda: Complex64) -> bool {
+    let n = a.nrows();
+    let scale = a.norm().max(b.norm()).max(1.0);
+    let mut m = DMatrix::<Complex64>::zeros(n, n + b.ncols());
+    for i in 0..n {
+        for j in 0..n {
+            m[(i, j)] = Complex64::new(a[(i, j)], 0.0) - if i == j { lambda } else { Complex64::new(0.0, 0.0) };
+        }
+        for j in 0..b.ncols() {
+            m[(i, n + j)] = Complex64::new(b[(i, j)], 0.0);
+        }
+    }
+    m.singular_values().min() > 1e-9 * scale
 }
 
 /// Osborne's diagonal balancing of A (rows and columns of equal norm, by powers of 2), with
