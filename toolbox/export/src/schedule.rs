@@ -21,7 +21,7 @@ impl Schedule {
         }
         designs.sort_by(|a, b| a.0.total_cmp(&b.0));
         for w in designs.windows(2) {
-            if !(w[1].0 > w[0].0) {
+            if w[1].0 <= w[0].0 || w[1].0.is_nan() {
                 return Err(input("schedule", format!("breakpoints must differ: {} appears twice", w[0].0)));
             }
         }

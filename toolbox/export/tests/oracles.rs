@@ -9,7 +9,7 @@ use idtool_export::firmware::{Firmware, Version};
 use idtool_export::recheck::{compare, grade};
 use idtool_export::reduce::reduce;
 use idtool_lti::diagram::{Block, Diagram, ExternalInput, SecondOrderActuator};
-use idtool_lti::{Complex64, Ss, Tf, margins};
+use idtool_lti::{Ss, Tf, margins};
 use idtool_specs::{Library, SpecSet};
 use nalgebra::DMatrix;
 use std::path::PathBuf;
@@ -146,8 +146,8 @@ fn the_px4_reduction_keeps_the_emf_feedback_and_changes_the_command_path() {
     for (dist, out) in [("d_phi", "phi"), ("d_theta", "theta"), ("d_psi", "psi"), ("d_w", "w")] {
         let a = d.closed_loop_response(dist, out, &omega).unwrap();
         let b = red.diagram.closed_loop_response(dist, out, &omega).unwrap();
-        for k in 0..omega.len() {
-            assert!((a.response[k] - b.response[k]).norm() < 1e-9 * (1.0 + a.response[k].norm()), "{dist}→{out} at {}", omega[k]);
+        for ((w, ra), rb) in omega.iter().zip(&a.response).zip(&b.response) {
+            assert!((ra - rb).norm() < 1e-9 * (1.0 + ra.norm()), "{dist}→{out} at {w}");
         }
     }
     let a = d.closed_loop_response("phi_cmd", "phi", &omega).unwrap();
@@ -156,7 +156,6 @@ fn the_px4_reduction_keeps_the_emf_feedback_and_changes_the_command_path() {
     // MC_ROLL_P solves k_d R² − k_p R + k_i = 0 with the start gains k_p 9, k_i 2, k_d 5.
     let r = red.parameters.iter().find(|p| p.name == "MC_ROLL_P").unwrap().value;
     assert!((5.0 * r * r - 9.0 * r + 2.0).abs() < 1e-12 && r > 0.9);
-    let _ = Complex64::new(0.0, 0.0);
 }
 
 #[test]
