@@ -48,7 +48,12 @@ fn emf_formats_read_back_to_the_tuned_gains() {
         let name = p["name"].as_str().unwrap();
         assert_eq!(p["value"].as_f64().unwrap() as f32, g[name] as f32, "{name}");
     }
-    export("c", &dir.path().join("gains.h"), &[]);
+    let c = export("c", &dir.path().join("gains.h"), &["--min-rate"]);
+    // The 100 Hz export keeps every Level; the lowest such rate is below it and above twice
+    // the roll crossover (5 rad/s ≈ 1.6 Hz).
+    assert!(c["lost_level1"].as_array().unwrap().is_empty(), "{}", c["lost_level1"]);
+    let min = c["min_rate_hz"].as_f64().unwrap();
+    assert!(min > 1.6 && min < 100.0, "{min}");
     let header = std::fs::read_to_string(dir.path().join("gains.h")).unwrap();
     for (name, v) in &g {
         let id = name.replace('.', "_").to_uppercase();

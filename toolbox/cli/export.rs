@@ -58,7 +58,8 @@ pub struct Args {
     /// Print the re-graded spec table row by row.
     #[arg(long)]
     pub check: bool,
-    /// Also find the lowest loop rate (Hz) keeping every spec Level 1.
+    /// Also find the lowest loop rate (Hz) at which no spec loses Level 1 (every spec Level 1 in
+    /// the continuous form the target flies stays Level 1).
     #[arg(long)]
     pub min_rate: bool,
     /// Print one JSON object instead of text.
@@ -318,10 +319,17 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     }
 
     let min = if args.min_rate {
+        // Every spec Level 1 in the continuous form stays Level 1 (a design with rows in
+        // Level 2 or 3 keeps them there at any rate; those are reported by --check).
+        // The reference is the continuous form the target flies (the reduction's own loss is
+        // the residual, reported apart).
         let (_, flown, _) = forms(first, target)?;
+        let g_ref = grade(&flown, &library, &set).map_err(|e| bad(e.to_string()))?;
+        let all_ref = all_level1(&g_ref);
         min_rate(1.0, rate.max(1000.0), 1.0, |r| {
             let d = discretised(&flown, r, target)?;
-            Ok(all_level1(&grade(&d.diagram, &library, &set)?))
+            let g = grade(&d.diagram, &library, &set)?;
+            Ok(if all_ref { all_level1(&g) } else { compare(&g_ref, &g).iter().all(|row| !row.lost_level1()) })
         })
         .map_err(ex(gains0))?
     } else {
@@ -447,9 +455,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         }
     }
     if let Some(m) = min {
-        println!("lowest loop rate keeping every spec Level 1: {m:.1} Hz");
+        println!("lowest loop rate at which no spec loses Level 1: {m:.1} Hz");
     } else if args.min_rate {
-        println!("no loop rate up to {} Hz keeps every spec Level 1", rate.max(1000.0));
+        println!("every loop rate up to {} Hz loses Level 1 on some spec", rate.max(1000.0));
     }
     println!("wrote {}", files.iter().map(|(p, _)| p.display().to_string()).collect::<Vec<_>>().join(", "));
     Ok(())
