@@ -11,6 +11,7 @@ mod check;
 mod common;
 mod demo;
 mod energetics;
+mod export;
 mod identify;
 mod linearize;
 mod logs;
@@ -62,6 +63,8 @@ enum Command {
     Tune(tune::Args),
     /// Fly the design manoeuvres on the nonlinear eVTOL and size motors and batteries (Tables 8, 9).
     Size(size::Args),
+    /// Firmware gain tables (C header, JSON, PX4 .params, ArduPilot .parm), re-graded on the discretised form.
+    Export(export::Args),
 }
 
 fn run(cli: Cli) -> anyhow::Result<()> {
@@ -79,6 +82,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Demo(args) => demo::run(args),
         Command::Tune(args) => tune::run(args),
         Command::Size(args) => size::run(args),
+        Command::Export(args) => export::run(args),
     }
 }
 
