@@ -44,7 +44,7 @@ fn demo_meets_the_paper_and_cifer_guidelines() {
         }
     }
 
-    for file in ["index.html", "identification.json", "summary.json", "bode_w_theta0.svg", "verify_yaw.svg", "logs/roll_sweep.csv"] {
+    for file in ["index.html", "identify.json", "demo.json", "bode_w_theta0.svg", "verify_yaw.svg", "logs/roll_sweep.csv"] {
         assert!(dir.path().join(file).is_file(), "{file} missing from the report");
     }
     let html = std::fs::read_to_string(dir.path().join("index.html")).unwrap();

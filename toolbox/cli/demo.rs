@@ -3,8 +3,9 @@
 //! four axes (θ0, θ1s, θ1c, θ0d) on the nonlinear model with the low-gain stabiliser, identify the
 //! heave LOES and the 8-state hover model with the paper's symmetry constraints
 //! (`models/cases/evtol-hover.toml`), verify both the identified and the perturbation model on
-//! doublets in all four axes, and write `reports/demo/` (logs, JSON, SVG figures, `index.html`
-//! with the Table 2 and Table 3 comparisons).
+//! doublets in all four axes, and write `reports/demo/`: logs, the results files `identify.json`
+//! and `demo.json` (Table 2 and Table 3 beside the paper's), SVG figures, and `index.html`, which
+//! the `report` module builds from those files exactly as `idtool report reports/demo` does.
 
 use crate::common::{input, input_ctx, print_json, progress, read_toml, write_atomic};
 use idtool_ident::case::{Case, CaseOptions, CaseResult, ParamCase, run_case};
@@ -19,7 +20,6 @@ use idtool_vehicles::evtol::fidelity::{self, ModelFidelity};
 use idtool_vehicles::evtol::{inflow::InflowModel, paper};
 use idtool_vehicles::registry::{Aircraft, Flight, FlightPlan, LinearModel, Model, Reduction, StabilizerSettings, TrimPoint, TrimRequest};
 use serde_json::{Value, json};
-use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 /// Arguments of `idtool demo`.
@@ -148,8 +148,10 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         }
     }
     let ident = run_case(&case, &records, &CaseOptions { reduce: true }).map_err(input_ctx(args.case.display()))?;
-    let ident_json = serde_json::to_value(&ident)?;
-    write_atomic(&args.out.join("identification.json"), serde_json::to_string_pretty(&ident_json)?.as_bytes())?;
+    let mut ident_json = serde_json::to_value(&ident)?;
+    ident_json["command"] = json!("identify");
+    ident_json["format_version"] = json!(crate::report::FORMAT_VERSION);
+    write_atomic(&args.out.join("identify.json"), serde_json::to_string_pretty(&ident_json)?.as_bytes())?;
 
     // Verification on the doublets.
     let identified = ident
@@ -170,12 +172,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     }
 
     // Figures of the frequency responses: data with coherence, identified and perturbation models.
-    let mut figures = Vec::new();
     for r in &ident.responses {
         let svg = response_plot(r, &ident, &identified, &perturbation)?;
-        let file = format!("bode_{}_{}.svg", r.output, r.input);
-        write_atomic(&args.out.join(&file), svg.as_bytes())?;
-        figures.push((r.pair.clone(), file));
+        write_atomic(&args.out.join(format!("bode_{}_{}.svg", r.output, r.input)), svg.as_bytes())?;
     }
 
     let table2 = table2_rows(&ident, &linear);
@@ -189,11 +188,14 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let elapsed = started.elapsed().as_secs_f64();
     let mut summary = summary_json(&trim, &ident, &table2, &table3, sim_seconds, sim_wall, elapsed);
     summary["fidelity"] = fidelity_json(&fidelity);
-    write_atomic(&args.out.join("summary.json"), serde_json::to_string_pretty(&summary)?.as_bytes())?;
-    let mut html = index_html(aircraft, &trim, &ident, &table2, &table3, &figures, sim_seconds, sim_wall, elapsed);
-    if let Some(at) = html.find("<h2>Time-domain verification") {
-        html.insert_str(at, &fidelity_html(&fidelity));
-    }
+    summary["aircraft"] = json!(aircraft.name());
+    let mut results = summary.clone();
+    results["command"] = json!("demo");
+    results["format_version"] = json!(crate::report::FORMAT_VERSION);
+    write_atomic(&args.out.join("demo.json"), serde_json::to_string_pretty(&results)?.as_bytes())?;
+    // The report is built from the files just written, as `idtool report` builds it.
+    let run = crate::report::load(&args.out)?;
+    let html = crate::report::document(&run)?.to_html().map_err(|e| anyhow::anyhow!("demo report: {e}"))?;
     write_atomic(&args.out.join("index.html"), html.as_bytes())?;
 
     if args.json {
@@ -231,34 +233,6 @@ fn fidelity_json(fidelity: &[ModelFidelity]) -> Value {
             })
             .collect(),
     )
-}
-
-/// The fidelity table of the report: Table 2 from each inflow model, differences in percent.
-fn fidelity_html(fidelity: &[ModelFidelity]) -> String {
-    if fidelity.is_empty() {
-        return String::new();
-    }
-    let mut h = String::from("<h2>Rotor-model fidelity (Table 2 by inflow model)</h2><table><tr><th>derivative</th><th>paper perturbation</th>");
-    for f in fidelity {
-        let _ = write!(h, "<th>{}</th><th>difference %</th>", f.inflow.name());
-    }
-    h.push_str("</tr>");
-    for (i, d) in paper::TABLE2.iter().enumerate() {
-        let unit = if d.control { " /deg" } else { "" };
-        let _ = write!(h, "<tr><td>{}{}</td><td>{:.4}</td>", d.symbol, unit, d.perturbation);
-        for f in fidelity {
-            let c = &f.derivatives[i];
-            let class = if c.sign_ok() && c.within(20.0) { "ok" } else { "warn" };
-            let _ = write!(h, "<td>{:.4}</td><td class=\"{class}\">{:+.1}</td>", c.value, c.difference_pct());
-        }
-        h.push_str("</tr>");
-    }
-    h.push_str("<tr><td>within ±20 %</td><td>—</td>");
-    for f in fidelity {
-        let _ = write!(h, "<td colspan=\"2\">{} of 9 (hover FM {:.3})</td>", f.count_within(20.0), f.figure_of_merit);
-    }
-    h.push_str("</tr></table><p class=\"note\">The same aircraft file with its inflow model switched: the Peters–He 10-state finite-state wake (the paper's RMAC) and Pitt–Peters' 3 states. Only the fuselage inertias are chosen from Table 2 (M<sub>θ1c</sub>, N<sub>θ0d</sub>); no other constant is tuned to it. Also printed by <code>idtool linearize --compare table2</code>.</p>");
-    h
 }
 
 /// The log rate of the demo's flights (Hz): 50 Hz, as flight-test sweeps are commonly recorded,
@@ -478,6 +452,9 @@ fn summary_json(
             "derivative": r.symbol,
             "per_deg": r.control,
             "paper_perturbation": r.paper_perturbation,
+            "paper_identified": paper::TABLE2.iter().find(|d| d.symbol == r.symbol).map(|d| d.identified),
+            "paper_cr_percent": paper::TABLE2.iter().find(|d| d.symbol == r.symbol).and_then(|d| d.cramer_rao_pct),
+            "paper_insens_percent": paper::TABLE2.iter().find(|d| d.symbol == r.symbol).and_then(|d| d.insensitivity_pct),
             "perturbation": opt(r.perturbation),
             "identified": opt(r.identified),
             "fixed": r.fixed,
@@ -485,11 +462,16 @@ fn summary_json(
             "cr_percent": opt(r.cr_percent),
             "insens_percent": opt(r.insens_percent),
         })).collect::<Vec<_>>(),
-        "table3": table3.iter().map(|(a, id, pm)| json!({
+        "table3": table3.iter().map(|(a, id, pm)| {
+            let paper = paper::TABLE3.iter().find(|p| p.axis == a.name);
+            json!({
             "axis": a.name,
+            "paper_identified_j_rms": paper.map(|p| p.identified_j_rms), "paper_identified_tic": paper.map(|p| p.identified_tic),
+            "paper_perturbation_j_rms": paper.map(|p| p.perturbation_j_rms), "paper_perturbation_tic": paper.map(|p| p.perturbation_tic),
             "identified_j_rms": num(id.j_rms), "identified_tic": num(id.tic),
             "perturbation_j_rms": num(pm.j_rms), "perturbation_tic": num(pm.tic),
-        })).collect::<Vec<_>>(),
+            })
+        }).collect::<Vec<_>>(),
         "warnings": ident.warnings.iter().chain(ident.model.iter().flat_map(|m| m.fit.warnings.iter())).collect::<Vec<_>>(),
         "simulated_s": num(sim_seconds),
         "real_time_factor": num(sim_seconds / sim_wall.max(1e-9)),
@@ -528,199 +510,4 @@ fn print_summary(ident: &CaseResult, table2: &[Table2Row], table3: &[(&Axis, Ver
         println!("{:<6} {:>10.4} {:>8.4} {:>10.4} {:>8.4}", a.name, id.j_rms, id.tic, pm.j_rms, pm.tic);
     }
     println!("report: {} ({elapsed:.1} s)", out.join("index.html").display());
-}
-
-fn esc(s: &str) -> String {
-    s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;")
-}
-
-/// A cell that is green inside a guideline and amber outside it.
-fn guideline_cell(x: Option<f64>, limit: f64, digits: usize) -> String {
-    match x {
-        Some(v) if v.is_finite() => {
-            let class = if v <= limit { "ok" } else { "warn" };
-            format!("<td class=\"{class}\">{v:.digits$}</td>")
-        }
-        _ => "<td>—</td>".to_string(),
-    }
-}
-
-#[allow(clippy::too_many_arguments)]
-fn index_html(
-    aircraft: &dyn Aircraft,
-    trim: &TrimPoint,
-    ident: &CaseResult,
-    table2: &[Table2Row],
-    table3: &[(&Axis, Verification, Verification)],
-    figures: &[(String, String)],
-    sim_seconds: f64,
-    sim_wall: f64,
-    elapsed: f64,
-) -> String {
-    let mut h = String::new();
-    let _ = write!(
-        h,
-        r#"<!doctype html>
-<html lang="en"><head><meta charset="utf-8"><title>idtool demo — {name}</title>
-<style>
-body {{ font-family: "DejaVu Sans", Helvetica, Arial, sans-serif; max-width: 1100px; margin: 2em auto; color: #222; line-height: 1.45; }}
-h1 {{ font-size: 1.6em; margin-bottom: 0.2em; }} h2 {{ border-bottom: 1px solid #ccc; padding-bottom: 0.2em; margin-top: 2em; }}
-table {{ border-collapse: collapse; margin: 0.8em 0; font-size: 0.92em; }}
-th, td {{ border: 1px solid #ccc; padding: 0.25em 0.6em; text-align: right; }} th {{ background: #f2f2f2; }}
-td:first-child, th:first-child, .text {{ text-align: left; }}
-td.ok {{ background: #e6f4e6; }} td.warn {{ background: #fdf0d5; }}
-.fig {{ margin: 1em 0; }} .fig img {{ max-width: 100%; border: 1px solid #eee; }}
-.note {{ color: #555; font-size: 0.9em; }} code {{ background: #f5f5f5; padding: 0 0.2em; }}
-</style></head><body>
-<h1>Hover identification of the {name}</h1>
-<p class="note">Generated by <code>idtool demo</code>: four frequency sweeps and four doublets flown on idtool's nonlinear
-simulation ({sim:.0} s simulated in {wall:.2} s, {rtf:.0}× real time), identified CIFER-style and verified in the time domain;
-{elapsed:.1} s in all. Files beside this page: <code>identification.json</code>, <code>summary.json</code>, the sweep and doublet
-logs in <code>logs/</code> (re-run the identification alone with <code>idtool identify models/cases/evtol-hover.toml</code>).</p>
-"#,
-        name = esc(aircraft.name()),
-        sim = sim_seconds,
-        wall = sim_wall,
-        rtf = sim_seconds / sim_wall.max(1e-9),
-    );
-
-    trim_tables(&mut h, trim);
-
-    h.push_str("<h2>Low-order equivalent systems</h2><table><tr><th>fit</th><th>numerator</th><th>denominator</th><th>delay [s]</th><th>J</th></tr>");
-    for l in &ident.loes {
-        let _ = write!(
-            h,
-            "<tr><td>{}</td><td>{}</td><td>{}</td><td>{:.4}</td>{}</tr>",
-            esc(&l.name),
-            poly(&l.num),
-            poly(&l.den),
-            l.delay_s,
-            guideline_cell(Some(l.cost_j), 100.0, 2)
-        );
-    }
-    h.push_str("</table><p class=\"note\">Paper (Eq. 9): w/θ0 = −0.914/(s + 0.3292), J = 14.28. idtool's numerator is per radian of collective (÷ 57.3 for per degree). J ≤ 100 is CIFER's guideline for a good fit; J ≤ 50 is indistinguishable.</p>");
-
-    if let Some(m) = &ident.model {
-        let _ = write!(
-            h,
-            "<h2>8-state hover model (Table 2)</h2><p>J<sub>ave</sub> = <b>{:.2}</b> ({:?}, {} iterations). Costs per pair:</p><table><tr><th>pair</th><th>J</th></tr>",
-            m.fit.j_ave, m.fit.status, m.fit.iterations
-        );
-        for p in &m.fit.pairs {
-            let v = serde_json::to_value(p).unwrap_or(Value::Null);
-            let pair = v.get("pair").and_then(Value::as_str).unwrap_or("").to_string();
-            let j = v.get("cost_j").or_else(|| v.get("j")).and_then(Value::as_f64);
-            let _ = write!(h, "<tr><td>{}</td>{}</tr>", esc(&pair), guideline_cell(j, 100.0, 2));
-        }
-        h.push_str("</table>");
-    }
-    h.push_str(
-        "<table><tr><th>derivative</th><th>paper perturbation</th><th>idtool perturbation</th><th>identified</th><th>CR %</th><th>insensitivity %</th></tr>",
-    );
-    for r in table2 {
-        let unit = if r.control { " /deg" } else { "" };
-        let identified = match (r.dropped, r.fixed) {
-            (true, _) => "0 (dropped)".to_string(),
-            (false, true) => format!("{} (trim data)", fmt_opt(r.identified, 4)),
-            (false, false) => fmt_opt(r.identified, 4),
-        };
-        let _ = write!(
-            h,
-            "<tr><td>{}{}</td><td>{:.4}</td><td>{}</td><td>{}</td>{}{}</tr>",
-            r.symbol,
-            unit,
-            r.paper_perturbation,
-            fmt_opt(r.perturbation, 4),
-            identified,
-            if r.fixed { "<td>—</td>".to_string() } else { guideline_cell(r.cr_percent, 20.0, 2) },
-            if r.fixed { "<td>—</td>".to_string() } else { guideline_cell(r.insens_percent, 10.0, 2) },
-        );
-    }
-    h.push_str("</table><p class=\"note\">Symmetry constraints as in the paper: Y<sub>v</sub> = X<sub>u</sub>, Y<sub>p</sub> = −X<sub>q</sub>, L<sub>v</sub> = −M<sub>u</sub>, L<sub>p</sub> = M<sub>q</sub>, L<sub>θ1s</sub> = M<sub>θ1c</sub>. The paper's perturbation values are as printed in its Table 2; idtool's are SI with control derivatives per degree. X<sub>u</sub> and M<sub>u</sub> come from trim data (the perturbation model), as the paper's M<sub>u</sub> and L<sub>v</sub> do; a parameter marked dropped was removed by the structure reduction (insensitivity above 10 %). CIFER guidelines: CR ≤ 20 %, insensitivity ≤ 10 %.</p>");
-
-    h.push_str("<h2>Time-domain verification (Table 3)</h2><table><tr><th>axis</th><th>identified J<sub>RMS</sub></th><th>identified TIC</th><th>perturbation J<sub>RMS</sub></th><th>perturbation TIC</th></tr>");
-    for (a, id, pm) in table3 {
-        let _ = write!(
-            h,
-            "<tr><td>{}</td>{}{}{}{}</tr>",
-            a.name,
-            guideline_cell(Some(id.j_rms), 2.0, 4),
-            guideline_cell(Some(id.tic), 0.25, 4),
-            guideline_cell(Some(pm.j_rms), 2.0, 4),
-            guideline_cell(Some(pm.tic), 0.25, 4)
-        );
-    }
-    h.push_str("</table><p class=\"note\">Doublets of 1 s per half in each axis, with the stabiliser engaged; outputs weighted to CIFER's units (deg, deg/s, ft/s); output biases and input reference shifts fitted. Guidelines: J<sub>RMS</sub> &lt; 2, TIC &lt; 0.25.</p>");
-    for a in &AXES {
-        let _ = write!(h, "<div class=\"fig\"><img src=\"verify_{}.svg\" alt=\"{} doublet verification\"></div>", a.name, a.name);
-    }
-
-    h.push_str("<h2>Frequency responses</h2><p class=\"note\">Composite multi-window responses conditioned on all four mixer inputs, with coherence; the identified model, the perturbation model and the LOES drawn over the data.</p>");
-    for (pair, file) in figures {
-        let _ = write!(h, "<div class=\"fig\"><img src=\"{}\" alt=\"{}\"></div>", esc(file), esc(pair));
-    }
-    let warnings: Vec<&String> = ident.warnings.iter().chain(ident.model.iter().flat_map(|m| m.fit.warnings.iter())).collect();
-    if !warnings.is_empty() {
-        h.push_str("<h2>Warnings</h2><ul>");
-        for w in warnings {
-            let _ = write!(h, "<li>{}</li>", esc(w));
-        }
-        h.push_str("</ul>");
-    }
-    h.push_str("</body></html>\n");
-    h
-}
-
-/// The trim as two tables: per-rotor quantities (`T1`…`T4`) side by side, then the rest.
-fn trim_tables(h: &mut String, trim: &TrimPoint) {
-    let rotor_of = |name: &str| -> Option<(String, usize)> {
-        let k = name.chars().last()?.to_digit(10)? as usize;
-        (1..=4).contains(&k).then(|| (name[..name.len() - 1].to_string(), k))
-    };
-    let mut per_rotor: Vec<(String, String, String, [f64; 4])> = Vec::new();
-    let mut other = Vec::new();
-    for v in &trim.values {
-        match rotor_of(&v.name) {
-            Some((base, k)) => {
-                let row = match per_rotor.iter().position(|r| r.0 == base) {
-                    Some(i) => i,
-                    None => {
-                        per_rotor.push((base.clone(), v.unit.clone(), v.description.clone(), [f64::NAN; 4]));
-                        per_rotor.len() - 1
-                    }
-                };
-                per_rotor[row].3[k - 1] = v.value;
-            }
-            None => other.push(v),
-        }
-    }
-    h.push_str("<h2>Hover trim</h2><table><tr><th>per rotor</th><th>1</th><th>2</th><th>3</th><th>4</th><th>unit</th><th class=\"text\">description</th></tr>");
-    for (base, unit, description, values) in &per_rotor {
-        let _ = write!(h, "<tr><td>{}</td>", esc(base));
-        for v in values {
-            let _ = write!(h, "<td>{}</td>", fmt_opt(Some(*v), 4));
-        }
-        let _ = write!(h, "<td>{}</td><td class=\"text\">{}</td></tr>", esc(unit), esc(description));
-    }
-    h.push_str("</table><table><tr><th>quantity</th><th>value</th><th>unit</th><th class=\"text\">description</th></tr>");
-    for v in other {
-        let _ = write!(h, "<tr><td>{}</td><td>{:.4}</td><td>{}</td><td class=\"text\">{}</td></tr>", esc(&v.name), v.value, esc(&v.unit), esc(&v.description));
-    }
-    h.push_str("</table>");
-}
-
-/// A polynomial in s, descending powers, as text.
-fn poly(c: &[f64]) -> String {
-    let n = c.len();
-    let terms: Vec<String> = c
-        .iter()
-        .enumerate()
-        .filter(|(_, v)| **v != 0.0)
-        .map(|(i, v)| match n - 1 - i {
-            0 => format!("{v:.4}"),
-            1 => format!("{v:.4} s"),
-            p => format!("{v:.4} s^{p}"),
-        })
-        .collect();
-    if terms.is_empty() { "0".into() } else { terms.join(" + ").replace("+ -", "− ") }
 }

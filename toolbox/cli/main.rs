@@ -15,6 +15,7 @@ mod identify;
 mod linearize;
 mod logs;
 mod plant;
+mod report;
 mod simulate;
 mod sweep;
 mod trim;
@@ -59,6 +60,8 @@ enum Command {
     Demo(demo::Args),
     /// Optimise a controller's gains against a spec set (CONDUIT phases: hard, soft, objectives; design margin).
     Tune(tune::Args),
+    /// One self-contained HTML report (and Markdown) from the results files of a run folder.
+    Report(report::Args),
 }
 
 fn run(cli: Cli) -> anyhow::Result<()> {
@@ -75,6 +78,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Energetics(args) => energetics::run(args),
         Command::Demo(args) => demo::run(args),
         Command::Tune(args) => tune::run(args),
+        Command::Report(args) => report::run(args),
     }
 }
 
