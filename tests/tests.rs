@@ -10,5 +10,6 @@ mod energetics;
 mod help_examples;
 mod identify;
 mod logs;
+mod report;
 mod rolling;
 mod sim;

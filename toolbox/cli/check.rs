@@ -3,7 +3,7 @@
 //! JSON, and one spec chart SVG per binding with `-o DIR`. Numerics are `idtool_specs`'; this
 //! file loads the files, checks them, and writes the outputs (all or nothing).
 
-use crate::common::{input, num, print_json, write_atomic};
+use crate::common::{input, num, print_json};
 use idtool_lti::diagram::file::from_file;
 use idtool_specs::set::Options;
 use idtool_specs::{Library, SpecSet, charts};
@@ -71,31 +71,38 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             files.push((dir.join(format!("{k:02}-{}-{label}.svg", o.spec)), svg));
         }
     }
-    for (path, svg) in &files {
-        write_atomic(path, svg.as_bytes())?;
-    }
-    if args.json {
-        let rows: Vec<serde_json::Value> = outcomes
-            .iter()
-            .zip(&specs)
-            .map(|(o, spec)| {
-                let x = &spec.chart.x;
-                let y = spec.chart.y.as_ref();
-                json!({
-                    "spec": o.spec, "label": o.label, "role": o.role.name(), "level": o.level, "score": num(o.score),
-                    "x_axis": { "name": x.name, "unit": x.unit }, "y_axis": y.map(|a| json!({ "name": a.name, "unit": a.unit })),
-                    "unverified": o.unverified, "status": spec.status, "source": spec.source,
-                    "points": o.points.iter().map(|p| json!({
-                        "label": p.label, "x": num(p.x), "y": p.y.map(num), "level": p.grade.level, "score": num(p.grade.score), "note": p.note,
-                    })).collect::<Vec<_>>(),
-                })
+    let rows: Vec<serde_json::Value> = outcomes
+        .iter()
+        .zip(&specs)
+        .map(|(o, spec)| {
+            let x = &spec.chart.x;
+            let y = spec.chart.y.as_ref();
+            json!({
+                "spec": o.spec, "label": o.label, "role": o.role.name(), "level": o.level, "score": num(o.score),
+                "x_axis": { "name": x.name, "unit": x.unit }, "y_axis": y.map(|a| json!({ "name": a.name, "unit": a.unit })),
+                "unverified": o.unverified, "status": spec.status, "source": spec.source,
+                "points": o.points.iter().map(|p| json!({
+                    "label": p.label, "x": num(p.x), "y": p.y.map(num), "level": p.grade.level, "score": num(p.grade.score), "note": p.note,
+                })).collect::<Vec<_>>(),
             })
-            .collect();
-        print_json(&json!({
-            "diagram": args.diagram.display().to_string(), "set": set.name, "froude_n": set.froude_n, "margin_pct": args.margin,
-            "charts": files.iter().map(|(p, _)| p.display().to_string()).collect::<Vec<_>>(),
-            "specs": rows,
-        }));
+        })
+        .collect();
+    let result = json!({
+        "diagram": args.diagram.display().to_string(), "set": set.name, "froude_n": set.froude_n, "margin_pct": args.margin,
+        "charts": files.iter().map(|(p, _)| p.display().to_string()).collect::<Vec<_>>(),
+        "specs": rows,
+    });
+    if let Some(dir) = &args.out {
+        // The results file `idtool report` reads: the --json object plus its command and version.
+        let mut saved = result.clone();
+        saved["command"] = json!("check");
+        saved["format_version"] = json!(crate::report::FORMAT_VERSION);
+        files.push((dir.join("check.json"), serde_json::to_string_pretty(&saved)?));
+    }
+    let owned: Vec<(PathBuf, Vec<u8>)> = files.iter().map(|(p, s)| (p.clone(), s.clone().into_bytes())).collect();
+    crate::common::write_all_atomic(&owned)?;
+    if args.json {
+        print_json(&result);
         return Ok(());
     }
     println!("{} against {} ({}; Froude N = {}, design margin {} %)", args.diagram.display(), set.name, set.description, set.froude_n, args.margin);

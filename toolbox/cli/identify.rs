@@ -218,7 +218,11 @@ pub fn bode_figures(result: &CaseResult, deg: bool) -> anyhow::Result<Vec<(Strin
 /// Writes `identify.json` and the Bode figures into `dir` (atomically); returns the files.
 pub fn write_outputs(dir: &Path, result: &CaseResult, deg: bool) -> anyhow::Result<Vec<PathBuf>> {
     let mut files = Vec::new();
-    let json = serde_json::to_string_pretty(result)?;
+    // The results file `idtool report` reads: the --json object plus its command and version.
+    let mut value = serde_json::to_value(result)?;
+    value["command"] = serde_json::json!("identify");
+    value["format_version"] = serde_json::json!(crate::report::FORMAT_VERSION);
+    let json = serde_json::to_string_pretty(&value)?;
     let p = dir.join("identify.json");
     write_atomic(&p, json.as_bytes())?;
     files.push(p);

@@ -501,7 +501,7 @@ fn hq_page(run: &Run, id: &str, title: &str, rows: &[SpecRow], head: &Value) -> 
                 Cell::text(if i == 0 { r.label.as_str() } else { "" }),
                 Cell::text(&p.0),
                 Cell::text(value_text(p.1, p.2, &r.x_unit, &r.y_unit)),
-                Cell::text(format!("{}", p.3)).mark(Mark::Level(p.3)),
+                Cell::text("").mark(Mark::Level(p.3)),
                 Cell::maybe(p.4, 3),
                 Cell::text(&r.role),
                 Cell::text(if i == 0 { r.source.as_str() } else { "" }),
@@ -699,6 +699,9 @@ fn generic_sections(page: &mut Page, id: &str, title: &str, v: &Value, n: &mut u
                     }
                 }
             }
+            // Names and units first, then the numbers (the file's key order is not kept by serde_json).
+            let is_text = |c: &String| a.iter().any(|o| o.get(c).is_some_and(Value::is_string));
+            cols.sort_by_key(|c| !is_text(c));
             let mut table = Table::new(cols.iter().map(Column::new).collect()).caption(k.as_str());
             for o in a {
                 table = table.row(cols.iter().map(|c| o.get(c).map(|y| Cell::text(json_number(y))).unwrap_or_else(Cell::empty)).collect());

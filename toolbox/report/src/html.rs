@@ -108,8 +108,9 @@ fn table(h: &mut String, t: &Table) {
     }
     h.push_str("<thead><tr>");
     for (k, col) in t.columns.iter().enumerate() {
-        let first_text = k == 0 && t.rows.iter().all(|r| r.first().is_none_or(|c| c.is_text));
-        let class = if first_text { " class=\"text\"" } else { "" };
+        // A column of text reads left-aligned, its header too.
+        let text_column = !t.rows.is_empty() && t.rows.iter().all(|r| r.get(k).is_none_or(|c| c.is_text && c.mark == Mark::None));
+        let class = if text_column { " class=\"text\"" } else { "" };
         let unit = col.unit.as_ref().map(|u| format!("<span class=\"unit\">[{}]</span>", esc(u))).unwrap_or_default();
         let _ = write!(h, "<th{class}>{}{unit}</th>", esc(&col.name));
     }

@@ -11,7 +11,11 @@ fn md_cell(c: &Cell) -> String {
         Some(l) => format!("[{text}](#{l})"),
         None => text,
     };
-    if c.mark == Mark::None { text } else { format!("{text} {}", c.mark.tag()) }
+    match (c.mark, text.is_empty()) {
+        (Mark::None, _) => text,
+        (m, true) => m.tag(),
+        (m, false) => format!("{text} {}", m.tag()),
+    }
 }
 
 fn table(m: &mut String, t: &Table) {
