@@ -34,3 +34,5 @@ time_it "identify (x8yaw case: FRESPID, LOES, 2-state)" "$bin" identify models/c
 time_it "logs info (PX4 ULog, 900 kB)" "$bin" logs info ../shared/data/external/px4_sample_log_small.ulg --json
 time_it "energetics (default map and pictures)" "$bin" energetics --model models/rfv-energetics.toml -o "$out/energetics"
 time_it "demo (whole chain, report)" "$bin" demo -o "$out/demo"
+"$bin" check specs/diagrams/evtol-hover-inner.toml --specs specs/sets/evtol-inner.toml -o "$out/demo" > /dev/null
+time_it "report (demo folder + check, 48 figures)" "$bin" report "$out/demo" -o "$out/report.html" --markdown "$out/report.md"

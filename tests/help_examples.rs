@@ -19,6 +19,7 @@ const SUBCOMMANDS: &[&[&str]] = &[
     &["energetics"],
     &["demo"],
     &["check"],
+    &["report"],
 ];
 
 /// The example command lines of `idtool <sub> --help`, in order.

@@ -29,7 +29,7 @@ fn at_most(limit: f64) -> impl Fn(f64) -> Mark {
 /// Arguments of `idtool report`.
 #[derive(clap::Args)]
 #[command(
-    after_help = "RUN_DIR holds the results files of one or more commands (identify.json, check.json, tune.json or\nspecs.json, size.json, export.json) and the SVG figures they wrote; each file present adds its page.\n\nExample:\n  idtool check specs/diagrams/evtol-hover-inner.toml --specs specs/sets/evtol-inner.toml -o /tmp/run\n  idtool report /tmp/run --markdown /tmp/run/report.md"
+    after_help = "RUN_DIR holds the results files of one or more commands (identify.json, check.json, tune.json or\nspecs.json, size.json, export.json) and the SVG figures they wrote; each file present adds its page.\n\nExample:\n  idtool check specs/diagrams/evtol-hover-inner.toml --specs specs/sets/evtol-inner.toml -o /tmp/idtool-run\n  idtool report /tmp/idtool-run --markdown /tmp/idtool-run/report.md"
 )]
 pub struct Args {
     /// The run folder.
@@ -120,7 +120,10 @@ pub fn load(dir: &Path) -> anyhow::Result<Run> {
 pub fn document(run: &Run) -> anyhow::Result<Document> {
     let mut doc = Document::new(match run.get("demo").and_then(|d| d.get("aircraft")).and_then(Value::as_str) {
         Some(name) => format!("idtool demo — hover identification of the {name}"),
-        None => format!("idtool report — {}", run.dir.file_name().map(|n| n.to_string_lossy().to_string()).unwrap_or_else(|| run.dir.display().to_string())),
+        None => {
+            let dir = run.dir.canonicalize().unwrap_or_else(|_| run.dir.clone());
+            format!("idtool report — {}", dir.file_name().map(|n| n.to_string_lossy().to_string()).unwrap_or_else(|| dir.display().to_string()))
+        }
     });
     doc = doc.subtitle(format!("Built by idtool {} from the results files of one run folder.", env!("CARGO_PKG_VERSION")));
     for (command, v) in &run.results {
@@ -629,7 +632,8 @@ fn tuning_page(run: &Run, tune: Option<&Value>) -> Page {
                             x: pts.iter().map(|p| p.0).collect(),
                             y: pts.iter().map(|p| p.1).collect(),
                             dashed,
-                            markers: false,
+                            // A phase may hold one iterate only: markers keep it visible.
+                            markers: true,
                         });
                     }
                 }
