@@ -49,6 +49,51 @@ fn demo_meets_the_paper_and_cifer_guidelines() {
     }
     let html = std::fs::read_to_string(dir.path().join("index.html")).unwrap();
     assert!(html.contains("Table 2") && html.contains("Table 3"));
+
+    // The demo's page is `idtool report` of its folder, byte for byte, and its comparison tables
+    // hold demo.json's numbers, the guideline cells marked from them.
+    let (again, md) = (dir.path().join("again.html"), dir.path().join("again.md"));
+    let out = idtool().arg("report").arg(dir.path()).arg("-o").arg(&again).arg("--markdown").arg(&md).output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(std::fs::read(&again).unwrap() == html.as_bytes(), "index.html differs from idtool report of the demo folder");
+    let m = std::fs::read_to_string(&md).unwrap();
+    let saved: Value = serde_json::from_str(&std::fs::read_to_string(dir.path().join("demo.json")).unwrap()).unwrap();
+    let mark = |v: f64, limit: f64| if v <= limit { "✓" } else { "⚠" };
+    for row in saved["table2"].as_array().unwrap() {
+        if row["fixed"].as_bool().unwrap() || row["dropped"].as_bool().unwrap() {
+            continue;
+        }
+        let (cr, ins) = (row["cr_percent"].as_f64().unwrap(), row["insens_percent"].as_f64().unwrap());
+        let cells = format!(
+            "| {:.4} | {:.4} | {:.4} | {:.4} | {:.2} | {cr:.2} {} | {ins:.2} {} |",
+            row["paper_perturbation"].as_f64().unwrap(),
+            row["perturbation"].as_f64().unwrap(),
+            row["paper_identified"].as_f64().unwrap(),
+            row["identified"].as_f64().unwrap(),
+            row["paper_cr_percent"].as_f64().unwrap(),
+            mark(cr, 20.0),
+            mark(ins, 10.0)
+        );
+        assert!(m.contains(&cells), "Table 2 row {}: {cells}", row["derivative"]);
+    }
+    for a in saved["table3"].as_array().unwrap() {
+        let v = |k: &str| a[k].as_f64().unwrap();
+        let cells = format!(
+            "| {} | {:.4} | {:.4} {} | {:.4} {} | {:.4} | {:.4} {} | {:.4} {} |",
+            a["axis"].as_str().unwrap(),
+            v("paper_identified_j_rms"),
+            v("identified_j_rms"),
+            mark(v("identified_j_rms"), 2.0),
+            v("identified_tic"),
+            mark(v("identified_tic"), 0.25),
+            v("paper_perturbation_j_rms"),
+            v("perturbation_j_rms"),
+            mark(v("perturbation_j_rms"), 2.0),
+            v("perturbation_tic"),
+            mark(v("perturbation_tic"), 0.25)
+        );
+        assert!(m.contains(&cells), "Table 3 row: {cells}");
+    }
 }
 
 #[test]

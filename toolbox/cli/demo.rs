@@ -446,6 +446,11 @@ fn summary_json(
     json!({
         "trim": trim.values.iter().map(|v| json!({"name": v.name, "value": num(v.value), "unit": v.unit})).collect::<Vec<_>>(),
         "loes": ident.loes.iter().map(|l| json!({"name": l.name, "num": l.num, "den": l.den, "delay_s": num(l.delay_s), "cost_j": num(l.cost_j)})).collect::<Vec<_>>(),
+        // Eq. 9 beside idtool's heave LOES w/θ0 = K/(s + a): K per degree of collective.
+        "heave_loes": ident.loes.iter().find(|l| l.num.len() == 1 && l.den.len() == 2).map(|l| json!({
+            "paper_gain_per_deg": paper::HEAVE_LOES.0, "paper_pole_rad_s": paper::HEAVE_LOES.1, "paper_cost_j": paper::HEAVE_LOES.2,
+            "gain_per_deg": num(deg_to_rad(l.num[0] / l.den[0])), "pole_rad_s": num(l.den[1] / l.den[0]), "cost_j": num(l.cost_j), "delay_s": num(l.delay_s),
+        })),
         "j_ave": ident.model.as_ref().map(|m| num(m.fit.j_ave)).unwrap_or(Value::Null),
         "pairs": ident.model.as_ref().map(|m| serde_json::to_value(&m.fit.pairs).unwrap_or(Value::Null)).unwrap_or(Value::Null),
         "table2": table2.iter().map(|r| json!({

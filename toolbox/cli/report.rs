@@ -735,6 +735,16 @@ fn demo_page(run: &Run, d: &Value) -> Page {
         f(d, "real_time_factor").map(|v| format!("{v:.0}")).unwrap_or_default(),
         f(d, "elapsed_s").map(|v| format!("{v:.1}")).unwrap_or_default(),
     ));
+    if let Some(h) = d.get("heave_loes").filter(|h| h.is_object()) {
+        let t = Table::new(vec![Column::new("quantity"), Column::new("unit"), Column::new("paper (Eq. 9)"), Column::new("idtool")])
+            .caption("Heave LOES w/θ0 = K e^(−τs)/(s + a)")
+            .row(vec![Cell::text("K"), Cell::text("(m/s)/deg"), Cell::maybe(f(h, "paper_gain_per_deg"), 4), Cell::maybe(f(h, "gain_per_deg"), 4)])
+            .row(vec![Cell::text("a"), Cell::text("rad/s"), Cell::maybe(f(h, "paper_pole_rad_s"), 4), Cell::maybe(f(h, "pole_rad_s"), 4)])
+            .row(vec![Cell::text("τ"), Cell::text("s"), Cell::empty(), Cell::maybe(f(h, "delay_s"), 4)])
+            .row(vec![Cell::text("J"), Cell::text("-"), Cell::maybe(f(h, "paper_cost_j"), 2), Cell::judged(f(h, "cost_j"), 2, at_most(J_MAX))])
+            .note(format!("J ≤ {J_MAX}: CIFER's guideline for a good fit. The paper's values as printed (identified on RMAC); idtool's from its own nonlinear simulation, K per degree of collective."));
+        page = page.section(Section::new("demo-heave", "Heave LOES (Eq. 9)").block(Block::Table(t)));
+    }
     if let Some(rows) = d.get("table2").and_then(Value::as_array) {
         let mut t = Table::new(vec![
             Column::new("derivative"),
