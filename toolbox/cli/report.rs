@@ -369,64 +369,52 @@ fn strings(v: Option<&Value>) -> Vec<String> {
     v.and_then(Value::as_array).map(|a| a.iter().filter_map(|x| x.as_str().map(str::to_string)).collect()).unwrap_or_default()
 }
 
-/// The specs of `check.json` (the `--json` object of `idtool check`).
-fn check_specs(check: &Value) -> Vec<SpecRow> {
-    let charts = strings(check.get("charts"));
-    let specs = check.get("specs").and_then(Value::as_array).cloned().unwrap_or_default();
-    specs
-        .iter()
+/// The graded specs of a results file, whichever command wrote them: `check.json`'s rows (points
+/// carry `level` and `score`, axes their units) or `idtool_specs::Outcome` as the tune serialises
+/// it (points carry `grade`). `chart` names each row's chart file in the run folder.
+fn spec_rows(specs: &Value, chart: impl Fn(usize, &str, &str) -> Option<String>) -> Vec<SpecRow> {
+    let Some(list) = specs.as_array() else { return Vec::new() };
+    list.iter()
         .enumerate()
-        .map(|(k, o)| SpecRow {
-            spec: s(o, "spec"),
-            label: s(o, "label"),
-            role: s(o, "role"),
-            level: level_of(&o["level"]),
-            score: f(o, "score"),
-            points: o["points"]
+        .map(|(k, o)| {
+            let (spec, label) = (s(o, "spec"), s(o, "label"));
+            let points = o["points"]
                 .as_array()
-                .map(|ps| ps.iter().map(|p| (s(p, "label"), f(p, "x"), f(p, "y"), level_of(&p["level"]), f(p, "score"), s(p, "note"))).collect())
-                .unwrap_or_default(),
-            x_unit: s(&o["x_axis"], "unit"),
-            y_unit: s(&o["y_axis"], "unit"),
-            source: s(o, "source"),
-            unverified: strings(o.get("unverified")),
-            chart: charts.get(k).and_then(|c| Path::new(c).file_name()).map(|n| n.to_string_lossy().to_string()),
+                .map(|ps| {
+                    ps.iter()
+                        .map(|p| {
+                            let g = p.get("grade").filter(|g| g.is_object()).unwrap_or(p);
+                            (s(p, "label"), f(p, "x"), f(p, "y"), level_of(&g["level"]), f(g, "score"), s(p, "note"))
+                        })
+                        .collect()
+                })
+                .unwrap_or_default();
+            SpecRow {
+                chart: chart(k, &spec, &label),
+                role: s(o, "role").to_lowercase(),
+                level: level_of(&o["level"]),
+                score: f(o, "score"),
+                points,
+                x_unit: s(&o["x_axis"], "unit"),
+                y_unit: s(&o["y_axis"], "unit"),
+                source: s(o, "source"),
+                unverified: strings(o.get("unverified")),
+                spec,
+                label,
+            }
         })
         .collect()
 }
 
-/// The specs of a tune result (`idtool_specs::Outcome` serialised: points carry `grade`).
+/// The specs of `check.json` (the `--json` object of `idtool check`; charts listed in `charts`).
+fn check_specs(check: &Value) -> Vec<SpecRow> {
+    let charts = strings(check.get("charts"));
+    spec_rows(&check["specs"], |k, _, _| charts.get(k).and_then(|c| Path::new(c).file_name()).map(|n| n.to_string_lossy().to_string()))
+}
+
+/// The specs of a tune result (charts named as `idtool tune -o` names them).
 fn outcome_specs(specs: &Value) -> Vec<SpecRow> {
-    specs
-        .as_array()
-        .map(|a| {
-            a.iter()
-                .map(|o| {
-                    let (spec, label) = (s(o, "spec"), s(o, "label"));
-                    SpecRow {
-                        chart: Some(format!("spec_{spec}_{}.svg", label.replace([' ', ',', '/'], "_"))),
-                        role: s(o, "role").to_lowercase(),
-                        level: level_of(&o["level"]),
-                        score: f(o, "score"),
-                        points: o["points"]
-                            .as_array()
-                            .map(|ps| {
-                                ps.iter()
-                                    .map(|p| (s(p, "label"), f(p, "x"), f(p, "y"), level_of(&p["grade"]["level"]), f(&p["grade"], "score"), s(p, "note")))
-                                    .collect()
-                            })
-                            .unwrap_or_default(),
-                        x_unit: String::new(),
-                        y_unit: String::new(),
-                        source: s(o, "source"),
-                        unverified: strings(o.get("unverified")),
-                        spec,
-                        label,
-                    }
-                })
-                .collect()
-        })
-        .unwrap_or_default()
+    spec_rows(specs, |_, spec, label| Some(format!("spec_{spec}_{}.svg", label.replace([' ', ',', '/'], "_"))))
 }
 
 fn value_text(x: Option<f64>, y: Option<f64>, xu: &str, yu: &str) -> String {
