@@ -22,8 +22,12 @@ fn check_grades_the_inner_loop_set_with_table_json_and_charts() {
     let v: Value = serde_json::from_slice(&json.stdout).unwrap();
     let specs = v["specs"].as_array().unwrap();
     assert_eq!(specs.len(), 30);
-    let svgs: Vec<_> = std::fs::read_dir(dir.path()).unwrap().map(|e| e.unwrap().path()).collect();
+    let svgs: Vec<_> = std::fs::read_dir(dir.path()).unwrap().map(|e| e.unwrap().path()).filter(|p| p.extension().is_some_and(|e| e == "svg")).collect();
     assert_eq!(svgs.len(), specs.len());
+    // The results file for `idtool report`: the --json object plus its command and version.
+    let saved: Value = serde_json::from_str(&std::fs::read_to_string(dir.path().join("check.json")).unwrap()).unwrap();
+    assert_eq!((saved["command"].as_str(), saved["format_version"].as_u64()), (Some("check"), Some(1)));
+    assert_eq!(saved["specs"], v["specs"]);
     // The table shows the JSON's numbers: the roll phase margin and its Level.
     let stb = specs.iter().find(|s| s["spec"] == "StbMgG1" && s["label"] == "roll").unwrap();
     let pm = stb["points"][0]["x"].as_f64().unwrap();
