@@ -507,7 +507,7 @@ fn hq_page(run: &Run, id: &str, title: &str, rows: &[SpecRow], head: &Value) -> 
         worst("soft").map(|l| l.to_string()).unwrap_or_else(|| "—".into())
     );
     page = page.section(Section::new(format!("{id}-table"), "Specs").block(Block::Text(summary)).block(Block::Table(t)));
-    let mut large = Section::new(format!("{id}-charts"), "Spec charts");
+    let mut large = Vec::new();
     for (k, (r, c)) in rows.iter().zip(&charts).enumerate() {
         if let Some(svg) = c {
             let p = r.points.iter().max_by(|a, b| a.4.unwrap_or(f64::INFINITY).total_cmp(&b.4.unwrap_or(f64::INFINITY)));
@@ -521,11 +521,11 @@ fn hq_page(run: &Run, id: &str, title: &str, rows: &[SpecRow], head: &Value) -> 
                 if r.source.is_empty() { "see the spec file" } else { r.source.as_str() },
                 confidence(r)
             );
-            large.push(Block::Figure(Figure::svg(large_id(k), caption, svg.clone())));
+            large.push(Figure::svg(large_id(k), caption, svg.clone()));
         }
     }
-    if !large.blocks.is_empty() {
-        page = page.section(large);
+    if !large.is_empty() {
+        page = page.section(Section::new(format!("{id}-charts"), "Spec charts").block(Block::Gallery(large)));
     }
     let bode = run.svgs("broken_loop_");
     if !bode.is_empty() {

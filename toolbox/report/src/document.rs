@@ -61,6 +61,8 @@ pub enum Block {
     Figure(Figure),
     /// A grid of small figures (the CONDUIT-style spec summary sheet).
     Sheet(Sheet),
+    /// Figures two to a row on screen (one per row in print), e.g. the large spec charts.
+    Gallery(Vec<Figure>),
 }
 
 /// A table column: its name and the unit of its numbers (shown in the header as `name [unit]`).
@@ -318,6 +320,12 @@ impl Document {
                             for t in &sh.tiles {
                                 add(&t.figure.id, &mut owned)?;
                                 crate::svg::check_figure(&t.figure)?;
+                            }
+                        }
+                        Block::Gallery(figs) => {
+                            for f in figs {
+                                add(&f.id, &mut owned)?;
+                                crate::svg::check_figure(f)?;
                             }
                         }
                         _ => {}

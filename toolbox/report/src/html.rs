@@ -61,6 +61,8 @@ td.ok span.tag, .mark.ok { color: var(--ok-ink); } td.l2 span.tag, .mark.l2 { co
 td.breach span.tag, td.l3 span.tag, .mark.breach, .mark.l3 { color: var(--l3-ink); }
 a { color: #1f4fa8; }
 ul.warnings { background: var(--l2); border-left: 4px solid #d9a400; padding: 0.5em 0.8em 0.5em 2em; font-size: 0.9em; }
+div.gallery { display: grid; grid-template-columns: repeat(auto-fill, minmax(520px, 1fr)); gap: 14px 18px; margin: 0.6em 0 1.2em; }
+div.gallery figure { margin: 0; } div.gallery figure svg { width: 100%; }
 div.sheet { display: grid; grid-template-columns: repeat(auto-fill, minmax(205px, 1fr)); gap: 10px; margin: 0.6em 0 1.2em; }
 div.sheet a.tile { display: block; text-decoration: none; color: var(--ink); border: 1px solid var(--rule); border-top: 5px solid var(--rule); background: #fff; padding: 3px; }
 div.sheet a.tile.ok { border-top-color: #3f9b4f; } div.sheet a.tile.l2 { border-top-color: #e0b400; } div.sheet a.tile.l3, div.sheet a.tile.breach { border-top-color: #c8372b; }
@@ -75,6 +77,7 @@ div.sheet .label { font-size: 0.76em; padding: 0.15em 0.2em; display: flex; just
   table.data, figure, div.sheet a.tile { break-inside: avoid; }
   figure.large svg, figure.large img { width: 100%; }
   div.sheet { grid-template-columns: repeat(4, 1fr); }
+  div.gallery { grid-template-columns: repeat(2, 1fr); }
   * { -webkit-print-color-adjust: exact; print-color-adjust: exact; }
   a { color: inherit; text-decoration: none; }
 }
@@ -180,6 +183,13 @@ fn section(h: &mut String, s: &Section) {
             Block::Table(t) => table(h, t),
             Block::Figure(f) => figure(h, f),
             Block::Sheet(sh) => sheet(h, sh),
+            Block::Gallery(figs) => {
+                h.push_str("<div class=\"gallery\">");
+                for f in figs {
+                    let _ = write!(h, "<figure id=\"{}\">{}<figcaption>{}</figcaption></figure>", esc(&f.id), picture(f), esc(&f.caption));
+                }
+                h.push_str("</div>");
+            }
         }
     }
     h.push_str("</section>\n");

@@ -9,7 +9,7 @@
 //! timestamps; provenance is whatever the caller puts in it).
 //!
 //! Where things are: `document` (the model: [`Document`], [`Page`], [`Section`], [`Block`],
-//! [`Table`], [`Cell`], [`Mark`], [`Figure`], [`Sheet`]), `html` (the HTML renderer and its style
+//! [`Table`], [`Cell`], [`Mark`], [`Figure`], [`Sheet`]; [`Block::Gallery`] sets figures two to a row), `html` (the HTML renderer and its style
 //! sheet), `markdown` (the Markdown renderer), `svg` (preparing an SVG for inline use), `error`.
 //!
 //! ```

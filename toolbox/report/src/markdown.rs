@@ -84,6 +84,18 @@ pub(crate) fn render(d: &Document) -> String {
                             let _ = writeln!(m, "![{}]({p})\n", f.caption);
                         }
                     },
+                    Block::Gallery(figs) => {
+                        for f in figs {
+                            match &f.content {
+                                FigureContent::Svg(_) => {
+                                    let _ = writeln!(m, "*Figure: {}*\n", f.caption);
+                                }
+                                FigureContent::File(p) => {
+                                    let _ = writeln!(m, "![{}]({p})\n", f.caption);
+                                }
+                            }
+                        }
+                    }
                     Block::Sheet(sh) => {
                         if let Some(c) = &sh.caption {
                             let _ = writeln!(m, "*{c}*\n");
