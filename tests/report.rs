@@ -36,7 +36,7 @@ fn run_folder() -> tempfile::TempDir {
     std::fs::write(d.join("gains.toml"), "controller = \"c.toml\"\nkind = \"emf\"\n\n[values]\n\"roll.wc\" = 3.6 # rad/s\n").unwrap();
     std::fs::write(
         d.join("size.json"),
-        r#"{"command":"size","format_version":1,"motor_mass_kg":12.375,"battery_mass_kg":98.5,"table8":[{"quantity":"peak current","unit":"A","idtool":411.25,"paper":420.0}]}"#,
+        r#"{"command":"size","format_version":1,"motor_mass_kg":12.375,"battery_mass_kg":98.5,"table8":[{"quantity":"peak current","unit":"A","idtool":411.25,"paper":420.0}],"table9":{"motor_mass_kg":{"idtool":12.375,"paper":13.5,"difference_pct":-8.333}}}"#,
     )
     .unwrap();
     dir
@@ -102,6 +102,7 @@ fn every_number_in_the_report_is_the_number_in_its_results_file() {
     assert!(m.contains("## Tuning") && m.contains("*Figure: Worst hard and soft score per phase against the iterate (4 rows"));
     assert!(m.contains("| motor_mass_kg | 12.375 |") && m.contains("| battery_mass_kg | 98.5 |"));
     assert!(m.contains("| peak current | A | 411.25 | 420.0 |"), "{m}");
+    assert!(m.contains("| quantity | difference_pct | idtool | paper |") && m.contains("| motor_mass_kg | -8.333 | 12.375 | 13.5 |"), "{m}");
 }
 
 #[test]

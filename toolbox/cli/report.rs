@@ -701,6 +701,26 @@ fn generic_sections(page: &mut Page, id: &str, title: &str, v: &Value, n: &mut u
             if !cols.is_empty() {
                 sec.push(Block::Table(table));
             }
+        } else if let Some(rows) = x.as_object().filter(|o| !o.is_empty() && o.values().all(|r| r.as_object().is_some_and(|r| r.values().all(scalar)))) {
+            // An object of like records ({"motor_mass": {"idtool": …, "paper": …}, …}): one table,
+            // a row per record — the layout of the paper's comparison tables.
+            let mut cols: Vec<String> = Vec::new();
+            for r in rows.values() {
+                for c in r.as_object().into_iter().flat_map(|r| r.keys()) {
+                    if !cols.contains(c) {
+                        cols.push(c.clone());
+                    }
+                }
+            }
+            let mut head = vec![Column::new("quantity")];
+            head.extend(cols.iter().map(Column::new));
+            let mut table = Table::new(head).caption(k.as_str());
+            for (name, r) in rows {
+                let mut row = vec![Cell::text(name)];
+                row.extend(cols.iter().map(|c| r.get(c).filter(|y| !y.is_null()).map(|y| Cell::text(json_number(y))).unwrap_or_else(Cell::empty)));
+                table = table.row(row);
+            }
+            sec.push(Block::Table(table));
         } else if x.is_object() {
             nested.push((k, x));
         }
