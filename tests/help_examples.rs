@@ -20,6 +20,7 @@ const SUBCOMMANDS: &[&[&str]] = &[
     &["demo"],
     &["check"],
     &["size"],
+    &["report"],
 ];
 
 /// The example command lines of `idtool <sub> --help`, in order.

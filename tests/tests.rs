@@ -11,6 +11,7 @@ mod export;
 mod help_examples;
 mod identify;
 mod logs;
+mod report;
 mod rolling;
 mod sim;
 mod size;

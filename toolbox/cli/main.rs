@@ -16,6 +16,7 @@ mod identify;
 mod linearize;
 mod logs;
 mod plant;
+mod report;
 mod simulate;
 mod size;
 mod sweep;
@@ -65,6 +66,8 @@ enum Command {
     Size(size::Args),
     /// Firmware gain tables (C header, JSON, PX4 .params, ArduPilot .parm), re-graded on the discretised form.
     Export(export::Args),
+    /// One self-contained HTML report (and Markdown) from the results files of a run folder.
+    Report(report::Args),
 }
 
 fn run(cli: Cli) -> anyhow::Result<()> {
@@ -83,6 +86,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Tune(args) => tune::run(args),
         Command::Size(args) => size::run(args),
         Command::Export(args) => export::run(args),
+        Command::Report(args) => report::run(args),
     }
 }
 
