@@ -128,7 +128,8 @@ fn segment_trend(x: &[f64], detrend: Detrend) -> (f64, f64) {
 ///
 /// Every segment DFT at every grid frequency comes from two matrix products: tapered cosine and
 /// sine kernels (n_ω × L/2, the taper's symmetry folds each segment about its centre) times the
-/// folded detrended segments of every channel (L/2 × n_segments·n_c). That is the direct DFT sum
+/// folded detrended segments of every channel (L/2 × n_segments·n_c, taken a chunk of segments at
+/// a time). That is the direct DFT sum
 /// at the requested ω, exact to round-off, done by a cache-blocked SIMD kernel (faer) at half the
 /// multiplications, instead of one dot product per (frequency, segment, channel).
 pub(crate) fn window_spectra(
@@ -165,19 +166,37 @@ pub(crate) fn window_spectra(
     // index of c + d (c − d mirrors it).
     let plus = |m: usize| if odd { half - 1 + m } else { half + m };
     let centre = (len as f64 - 1.0) / 2.0;
-    let cols = n_segments * nc;
-    let mut even = Mat::<f64>::zeros(half, cols);
-    let mut oddp = Mat::<f64>::zeros(half, cols);
-    let mut col = 0;
     // Offsets d_m of the fold (the distance of sample pair m from the centre).
     let offset: Vec<f64> = (0..half).map(|m| plus(m) as f64 - centre).collect();
     let sxx: f64 = 2.0 * offset.iter().map(|d| d * d).sum::<f64>();
-    for (rec, st) in channels.iter().zip(&starts) {
-        for &start in st {
-            for x in rec {
+    // Tapered cosine and sine kernels, one row per frequency.
+    let mut kc = Mat::<f64>::zeros(n_freq, half);
+    let mut ks = Mat::<f64>::zeros(n_freq, half);
+    let mut e = vec![Complex64::new(0.0, 0.0); half];
+    for (kk, om) in omega[first..].iter().enumerate() {
+        phasors(om * dt, &mut e);
+        // Even L: offsets start at ½ sample.
+        let shift = if odd { Complex64::new(1.0, 0.0) } else { Complex64::from_polar(1.0, -0.5 * om * dt) };
+        for m in 0..half {
+            let v = e[m] * shift * w[plus(m)];
+            kc[(kk, m)] = v.re;
+            ks[(kk, m)] = v.im;
+        }
+    }
+    // Segments are processed in chunks of about 64 k folded samples per matrix: the working set
+    // stays in cache and the buffers are allocated once, instead of matrices of every segment of
+    // every channel (tens of MB for short windows, mostly page faults).
+    let segments: Vec<(usize, usize)> = starts.iter().enumerate().flat_map(|(r, st)| st.iter().map(move |&s| (r, s))).collect();
+    let chunk = (65_536 / (half * nc)).clamp(1, n_segments);
+    let mut even = Mat::<f64>::zeros(half, chunk * nc);
+    let mut oddp = Mat::<f64>::zeros(half, chunk * nc);
+    for group in segments.chunks(chunk) {
+        let mut col = 0;
+        for &(r, start) in group {
+            for x in &channels[r] {
                 let seg = &x[start..start + len];
-                let e = even.col_mut(col).try_as_col_major_mut().expect("a fresh matrix is column-major").as_slice_mut();
-                let o = oddp.col_mut(col).try_as_col_major_mut().expect("a fresh matrix is column-major").as_slice_mut();
+                let e = even.col_mut(col).try_as_col_major_mut().expect("a buffer matrix is column-major").as_slice_mut();
+                let o = oddp.col_mut(col).try_as_col_major_mut().expect("a buffer matrix is column-major").as_slice_mut();
                 // Fold the raw segment: x₊ = seg[c + d] runs forward, x₋ = seg[c − d] backward.
                 let (lo, hi) = (&seg[..half], &seg[plus(0)..]);
                 for ((ev, ov), (p, q)) in e.iter_mut().zip(o.iter_mut()).zip(hi.iter().zip(lo.iter().rev())) {
@@ -209,41 +228,30 @@ pub(crate) fn window_spectra(
                 col += 1;
             }
         }
-    }
-    // Tapered cosine and sine kernels, one row per frequency.
-    let mut kc = Mat::<f64>::zeros(n_freq, half);
-    let mut ks = Mat::<f64>::zeros(n_freq, half);
-    let mut e = vec![Complex64::new(0.0, 0.0); half];
-    for (kk, om) in omega[first..].iter().enumerate() {
-        phasors(om * dt, &mut e);
-        // Even L: offsets start at ½ sample.
-        let shift = if odd { Complex64::new(1.0, 0.0) } else { Complex64::from_polar(1.0, -0.5 * om * dt) };
-        for m in 0..half {
-            let v = e[m] * shift * w[plus(m)];
-            kc[(kk, m)] = v.re;
-            ks[(kk, m)] = v.im;
+        // e^{−jωd} = cos − j sin, so Im X = Σ w (−sin) O = Σ ks · O with ks holding −w sin. The
+        // products are formed transposed (segment·channel × frequency) so that one frequency's
+        // DFTs are contiguous for the accumulation below.
+        let re = even.as_ref().subcols(0, col).transpose() * kc.transpose();
+        let im = oddp.as_ref().subcols(0, col).transpose() * ks.transpose();
+        for kk in 0..n_freq {
+            let acc = &mut s[kk * m..(kk + 1) * m];
+            let re_k = re.col(kk).try_as_col_major().expect("a product is column-major").as_slice();
+            let im_k = im.col(kk).try_as_col_major().expect("a product is column-major").as_slice();
+            for (xr, xi) in re_k.chunks_exact(nc).zip(im_k.chunks_exact(nc)) {
+                // The matrix is Hermitian: accumulate a ≤ b, mirror after (bit-identical to the full sum).
+                for a in 0..nc {
+                    let xa = Complex64::new(xr[a], -xi[a]);
+                    for b in a..nc {
+                        acc[a * nc + b] += xa * Complex64::new(xr[b], xi[b]);
+                    }
+                }
+            }
         }
     }
-    // e^{−jωd} = cos − j sin, so Im X = Σ w (−sin) O = Σ ks · O with ks holding −w sin. The
-    // products are formed transposed (segment·channel × frequency) so that one frequency's DFTs
-    // are contiguous for the accumulation below.
-    let re = even.transpose() * kc.transpose();
-    let im = oddp.transpose() * ks.transpose();
 
     let scale = dt / (std::f64::consts::PI * w2 * n_segments as f64);
     for kk in 0..n_freq {
         let acc = &mut s[kk * m..(kk + 1) * m];
-        let re_k = re.col(kk).try_as_col_major().expect("a product is column-major").as_slice();
-        let im_k = im.col(kk).try_as_col_major().expect("a product is column-major").as_slice();
-        for (xr, xi) in re_k.chunks_exact(nc).zip(im_k.chunks_exact(nc)) {
-            // The matrix is Hermitian: accumulate a ≤ b, mirror after (bit-identical to the full sum).
-            for a in 0..nc {
-                let xa = Complex64::new(xr[a], -xi[a]);
-                for b in a..nc {
-                    acc[a * nc + b] += xa * Complex64::new(xr[b], xi[b]);
-                }
-            }
-        }
         for a in 0..nc {
             for b in a..nc {
                 acc[a * nc + b] *= scale;
