@@ -20,6 +20,7 @@ const SUBCOMMANDS: &[&[&str]] = &[
     &["demo"],
     &["check"],
     &["size"],
+    &["export"],
     &["report"],
 ];
 
