@@ -129,6 +129,13 @@ impl ClosedLoopView for FeedbackView<'_> {
     fn rate_limit(&self, actuator: &str) -> Option<f64> {
         self.diagram.rate_limit(actuator)
     }
+    // The batch path: every grid response of the set from one closed-loop solve per frequency.
+    fn closed_loop_batch(&self, sources: &[&str], signals: &[&str], omega: &[f64]) -> Option<Result<idtool_lti::MimoFrd, SpecError>> {
+        self.diagram.closed_loop_batch(sources, signals, omega)
+    }
+    fn is_produced(&self, signal: &str) -> bool {
+        self.diagram.is_produced(signal)
+    }
 }
 
 /// Grades `d` against `set`.
