@@ -427,30 +427,12 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     if args.check {
         println!("\n{:<9} {:<10} {:>12} {:>12} {:>9} {:>6}", "spec", "axis", "continuous", "exported", "change", "Level");
         for r in rows0 {
-            println!(
-                "{:<9} {:<10} {:>12.4} {:>12.4} {:>8.2}% {:>3}→{}",
-                r.spec,
-                r.label,
-                r.x_reference,
-                r.x_exported,
-                100.0 * r.x_change,
-                r.level_reference,
-                r.level_exported
-            );
+            print_recheck_row(r);
         }
         if let Some(res) = &per_point[0].1 {
             println!("\nresidual (idtool design → firmware form, continuous):");
             for r in res.iter().filter(|r| r.x_change.abs() > 1e-6 || r.level_reference != r.level_exported) {
-                println!(
-                    "{:<9} {:<10} {:>12.4} {:>12.4} {:>8.2}% {:>3}→{}",
-                    r.spec,
-                    r.label,
-                    r.x_reference,
-                    r.x_exported,
-                    100.0 * r.x_change,
-                    r.level_reference,
-                    r.level_exported
-                );
+                print_recheck_row(r);
             }
         }
     }
@@ -461,4 +443,18 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     }
     println!("wrote {}", files.iter().map(|(p, _)| p.display().to_string()).collect::<Vec<_>>().join(", "));
     Ok(())
+}
+
+/// One re-check row of the console table: the spec's value on both forms, the change and the Levels.
+fn print_recheck_row(r: &Row) {
+    println!(
+        "{:<9} {:<10} {:>12.4} {:>12.4} {:>8.2}% {:>3}→{}",
+        r.spec,
+        r.label,
+        r.x_reference,
+        r.x_exported,
+        100.0 * r.x_change,
+        r.level_reference,
+        r.level_exported
+    );
 }
